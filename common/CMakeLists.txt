@@ -1,0 +1,17 @@
+# The pure library: Eigen in, Eigen out. No DDS, no clocks, no I/O.
+add_library(blf_model model/signal.cpp model/rotation.cpp model/quadrotor.cpp)
+target_include_directories(blf_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(blf_model PUBLIC Eigen3::Eigen PRIVATE blf_warnings)
+
+add_library(blf_control
+  control/scaling.cpp control/blf_position.cpp control/attitude_extraction.cpp
+  control/amfc_attitude.cpp control/mixer.cpp control/chance_radius.cpp control/waypoints.cpp)
+target_link_libraries(blf_control PUBLIC blf_model PRIVATE blf_warnings)
+
+# Closed-loop composition of the library at the distributed system's loop rates.
+add_library(blf_sim sim/closed_loop.cpp sim/metrics.cpp sim/setup.cpp)
+target_link_libraries(blf_sim PUBLIC blf_control blf_scenario PRIVATE blf_warnings)
+
+# Scenario files -> typed configuration (reads files; kept apart from the math).
+add_library(blf_scenario scenario/scenario.cpp scenario/yaml_reader.cpp)
+target_link_libraries(blf_scenario PUBLIC blf_model blf_control PRIVATE yaml-cpp blf_warnings)

@@ -1,0 +1,83 @@
+#include "model/quadrotor.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "model/rotation.hpp"
+
+namespace blf {
+
+Mat4 allocation_matrix(const RotorGeometry& g) {
+  const double kl = g.lift_coeff, kd = g.drag_torque_coeff, l = g.arm_length_m;
+  Mat4 b;
+  b << kl, kl, kl, kl,        //
+      -kl * l, 0, kl * l, 0,  //
+      0, -kl * l, 0, kl * l,  //
+      kd, -kd, kd, -kd;
+  return b;
+}
+
+Wrench wrench_from_rotor_speeds(const RotorGeometry& g, const Vec4& speed) {
+  Vec4 sq;
+  for (int k = 0; k < 4; ++k) {
+    if (g.actuator == ActuatorModel::kIdeal) {
+      sq[k] = speed[k] * std::abs(speed[k]);
+    } else {
+      double w = std::max(0.0, speed[k]);
+      if (g.max_speed_rad_s > 0.0) w = std::min(w, g.max_speed_rad_s);
+      sq[k] = w * w;
+    }
+  }
+  const Vec4 ft = allocation_matrix(g) * sq;
+  return {ft[0], ft.tail<3>()};
+}
+
+QuadState dynamics(const QuadrotorParams& q, const QuadState& s, const Wrench& w,
+                   const Vec3& fd, const Vec3& taud) {
+  const Mat3 r = rotation_from_euler(s.euler_rad);
+  const Vec3 thrust_body(0.0, 0.0, w.thrust_N);
+  const Vec3 gravity(0.0, 0.0, q.gravity_m_s2);
+  const Mat3& j = q.inertia_kg_m2;
+  const Vec3& om = s.body_rate_rad_s;
+  QuadState d;
+  d.position_m = s.velocity_m_s;                                         // (2a)
+  d.velocity_m_s = (r * thrust_body - q.linear_drag_kg_s * s.velocity_m_s -  // (2b)
+                    q.mass_kg * gravity + fd) /
+                   q.mass_kg;
+  d.euler_rad = euler_rates_from_body_rates(s.euler_rad, om);  // (2c)
+  d.body_rate_rad_s =                                          // (2d)
+      j.ldlt().solve(w.torque_N_m - q.angular_drag_kg_m2_s * om - om.cross(j * om) + taud);
+  return d;
+}
+
+namespace {
+QuadState axpy(const QuadState& s, double h, const QuadState& d) {
+  return {s.position_m + h * d.position_m, s.velocity_m_s + h * d.velocity_m_s,
+          s.euler_rad + h * d.euler_rad, s.body_rate_rad_s + h * d.body_rate_rad_s};
+}
+}  // namespace
+
+QuadState rk4_step(const QuadrotorParams& q, const Disturbance& dist, const QuadState& s,
+                   const Vec4& rotor_speed_rad_s, double t, double h) {
+  const Wrench w = wrench_from_rotor_speeds(q.rotors, rotor_speed_rad_s);
+  auto f = [&](const QuadState& x, double tt) {
+    return dynamics(q, x, w, dist.force_N.value(tt), dist.torque_N_m.value(tt));
+  };
+  const QuadState k1 = f(s, t);
+  const QuadState k2 = f(axpy(s, 0.5 * h, k1), t + 0.5 * h);
+  const QuadState k3 = f(axpy(s, 0.5 * h, k2), t + 0.5 * h);
+  const QuadState k4 = f(axpy(s, h, k3), t + h);
+  QuadState out = s;
+  out = axpy(out, h / 6.0, k1);
+  out = axpy(out, h / 3.0, k2);
+  out = axpy(out, h / 3.0, k3);
+  out = axpy(out, h / 6.0, k4);
+  return out;
+}
+
+bool is_finite(const QuadState& s) {
+  return s.position_m.allFinite() && s.velocity_m_s.allFinite() && s.euler_rad.allFinite() &&
+         s.body_rate_rad_s.allFinite();
+}
+
+}  // namespace blf

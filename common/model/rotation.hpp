@@ -1,0 +1,23 @@
+#pragma once
+// Euler-angle kinematics of eq. (3). Angles are ordered [phi, theta, psi] = [roll, pitch, yaw]
+// (NOTES §2: the paper's printed Phi = [theta, phi, psi] mixes two orders; R is Rz*Ry*Rx).
+#include "model/types.hpp"
+
+namespace blf {
+
+// Body-to-world rotation R, eq. (3a).
+Mat3 rotation_from_euler(const Vec3& euler_rad);
+
+// Body-rate matrix R_q, eq. (3b): omega_body = R_q * d/dt[phi, theta, psi].
+Mat3 body_rate_matrix(const Vec3& euler_rad);
+
+// d/dt[phi, theta, psi] = R_q^{-1} omega, eq. (2c). Singular at |theta| = 90 deg.
+Vec3 euler_rates_from_body_rates(const Vec3& euler_rad, const Vec3& body_rate_rad_s);
+
+// Angle between the body z axis and world z [rad].
+double tilt_angle(const Vec3& euler_rad);
+
+// Wraps an angle to [-pi, pi).
+double wrap_pi(double angle_rad);
+
+}  // namespace blf

@@ -1,0 +1,117 @@
+#pragma once
+// A scenario file (YAML) describes one whole flight. This is its typed form; see
+// docs/scenario_schema.md. Angles are degrees in the file and radians here.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "control/amfc_attitude.hpp"
+#include "control/blf_position.hpp"
+#include "model/quadrotor.hpp"
+#include "model/signal.hpp"
+
+namespace blf {
+
+// Thrown for any invalid scenario. what() is "<file>: <dotted.key>: <problem>".
+class ScenarioError : public std::runtime_error {
+ public:
+  ScenarioError(const std::string& file, const std::string& key, const std::string& problem);
+  const std::string& key() const { return key_; }
+
+ private:
+  std::string key_;
+};
+
+struct LoopRates {
+  double plant_hz = 1000.0;     // plant integration step and VehicleState rate
+  double attitude_hz = 1000.0;  // AMFC loop
+  double position_hz = 200.0;   // BLF loop
+  double perception_hz = 50.0;  // obstacle track updates
+};
+
+struct SafetyBound {
+  double radius_m = 1.0;     // R_i (nominal)
+  double amplitude_m = 0.0;  // Remark 10: R_i(t) = radius + amplitude sin(omega t)
+  double omega_rad_s = 0.0;
+};
+
+struct ObstacleConfig {
+  int id = 0;
+  Vec3 initial_position_m = Vec3::Zero();  // world
+  Signal3 velocity_m_s;                    // x_dot_{o,i}(t), world
+  SafetyBound bound;
+  std::optional<Vec3> semi_axes_m;      // Prop. 1 ellipsoid; needed when chance is enabled
+  Mat3 position_cov_m2 = Mat3::Zero();  // Sigma_{i,o}
+  double k2 = 0.001;                    // k_{2,i}
+  double c = 3.0;                       // c_{i,o}
+  double exit_time_s = 0.5;             // T_{s,i}
+};
+
+struct ChanceConstraintConfig {
+  bool enabled = false;
+  double delta = 0.05;                          // allowed collision probability, (0, 0.5)
+  double vehicle_radius_m = 0.0;                // R_r
+  Mat3 vehicle_position_cov_m2 = Mat3::Zero();  // Sigma
+};
+
+// The practical fixes: four from NOTES §2 and a fifth found here (docs/fixes.md). All off = the
+// paper as printed, with only the sign and unit corrections, which are not optional.
+struct FixesConfig {
+  bool thrust_floor = true;  // fix 1
+  double u3_min_fraction_of_weight = 0.2;
+  double tilt_limit_rad = 1.0471975511965976;  // 60 deg
+  bool scale_torque_disturbance = true;        // fix 2
+  double torque_disturbance_scale = 1e-3;
+  bool zero_euler_accel_feedforward = true;  // fix 3
+  bool attractive_speed_limit = true;        // fix 4
+  double attractive_speed_limit_m_s = 2.0;
+  bool adaptive_gain_projection = true;  // fix 5: bound v_hat of the AMFC (33)
+  double v_hat_limit = 1.0;
+};
+
+struct GoalConfig {
+  std::vector<Vec3> waypoints_m;      // Remark 1; the last one is the goal x_d
+  double waypoint_tolerance_m = 0.5;  // advance when ||x_1 - waypoint|| < this
+  double goal_tolerance_m = 0.1;      // time_to_goal_s uses this
+  double yaw_rad = 0.0;               // psi_d (Remark 8)
+};
+
+struct OutputConfig {
+  int trajectory_decimation = 10;  // write every N-th plant step to trajectory.csv
+};
+
+struct Scenario {
+  std::string name;
+  std::filesystem::path source_file;
+  double duration_s = 60.0;
+  std::uint64_t seed = 1;
+  LoopRates rates;
+  QuadrotorParams vehicle;
+  QuadState initial_state;
+  Disturbance disturbance;  // as written in the file; fixes are applied by the runner
+  GoalConfig goal;
+  std::vector<ObstacleConfig> obstacles;
+  BlfGains blf;
+  ObstacleVelocityMode velocity_mode = ObstacleVelocityMode::kKnown;
+  AmfcParams amfc;
+  FixesConfig fixes;
+  ChanceConstraintConfig chance;
+  OutputConfig output;
+};
+
+// Loads and validates a scenario. Each override is "dotted.key=yaml-value" and replaces
+// (or adds) that key before validation, e.g. "fixes.thrust_floor.enabled=false".
+Scenario load_scenario(const std::filesystem::path& file,
+                       const std::vector<std::string>& overrides = {});
+
+// Overrides that fly the paper as printed: every fix off and an ideal actuator (docs/fixes.md).
+const std::vector<std::string>& printed_design_overrides();
+
+// Same, from YAML text; `origin` names the source in error messages.
+Scenario parse_scenario(const std::string& yaml_text, const std::string& origin,
+                        const std::vector<std::string>& overrides = {});
+
+}  // namespace blf

@@ -1,0 +1,74 @@
+#include "sim/setup.hpp"
+
+#include <cmath>
+
+#include "control/chance_radius.hpp"
+
+namespace blf {
+
+BlfParams make_blf_params(const Scenario& s) {
+  BlfParams p;
+  p.gains = s.blf;
+  p.velocity_mode = s.velocity_mode;
+  p.attractive_speed_limit_m_s =
+      s.fixes.attractive_speed_limit ? s.fixes.attractive_speed_limit_m_s : 0.0;
+  p.mass_kg = s.vehicle.mass_kg;
+  p.linear_drag_kg_s = s.vehicle.linear_drag_kg_s;
+  p.gravity_m_s2 = s.vehicle.gravity_m_s2;
+  return p;
+}
+
+ExtractionParams make_extraction_params(const Scenario& s) {
+  ExtractionParams p;
+  if (s.fixes.thrust_floor) {
+    p.u3_min_N = s.fixes.u3_min_fraction_of_weight * s.vehicle.mass_kg * s.vehicle.gravity_m_s2;
+    p.tilt_limit_rad = s.fixes.tilt_limit_rad;
+  }
+  return p;
+}
+
+AmfcParams make_amfc_params(const Scenario& s) {
+  AmfcParams p = s.amfc;
+  p.euler_accel_feedforward = !s.fixes.zero_euler_accel_feedforward;
+  p.v_hat_limit = s.fixes.adaptive_gain_projection ? s.fixes.v_hat_limit : 0.0;
+  return p;
+}
+
+Disturbance make_disturbance(const Scenario& s) {
+  Disturbance d = s.disturbance;
+  if (s.fixes.scale_torque_disturbance) {
+    d.torque_N_m = d.torque_N_m.scaled(s.fixes.torque_disturbance_scale);
+  }
+  return d;
+}
+
+RotorGeometry make_mixer_geometry(const Scenario& s) {
+  return s.vehicle.rotors;
+}
+
+Vec3 obstacle_position(const ObstacleConfig& o, double t) {
+  return o.initial_position_m + o.velocity_m_s.integral(t);
+}
+
+Vec3 obstacle_velocity(const ObstacleConfig& o, double t) {
+  return o.velocity_m_s.value(t);
+}
+
+SafetyRadius safety_radius(const Scenario& s, const ObstacleConfig& o, double t) {
+  if (s.chance.enabled) {
+    return {chance_constrained_radius(*o.semi_axes_m, s.chance.vehicle_radius_m,
+                                      s.chance.vehicle_position_cov_m2, o.position_cov_m2,
+                                      s.chance.delta),
+            0.0};
+  }
+  const SafetyBound& b = o.bound;
+  return {b.radius_m + b.amplitude_m * std::sin(b.omega_rad_s * t),
+          b.amplitude_m * b.omega_rad_s * std::cos(b.omega_rad_s * t)};
+}
+
+LoopDivisors loop_divisors(const LoopRates& r) {
+  auto div = [&](double hz) { return static_cast<int>(std::lround(r.plant_hz / hz)); };
+  return {div(r.attitude_hz), div(r.position_hz), div(r.perception_hz)};
+}
+
+}  // namespace blf

@@ -1,0 +1,107 @@
+// blf_inprocess: flies one scenario with every component in one process, at the loop rates of the
+// distributed system, and writes trajectory.csv and metrics.json into the output folder.
+// Exit codes: 0 flown, 1 diverged, 2 bad input.
+#include <unistd.h>
+
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "outputs.hpp"
+
+namespace {
+
+void print_summary(const blf::RunMetrics& m, double wall_s) {
+  std::printf("simulated %.3f s in %.3f s wall (%.0fx real time), %ld plant steps\n", m.duration_s,
+              wall_s, wall_s > 0 ? m.duration_s / wall_s : 0.0, m.sim_steps);
+  std::printf("final |e1| = %.4f m, time to goal = %s, safety violations = %ld\n",
+              m.final_position_error_m,
+              m.time_to_goal_s ? (std::to_string(*m.time_to_goal_s) + " s").c_str() : "never",
+              m.safety_violations);
+  std::printf("%4s %8s %10s %10s %7s %8s %10s\n", "obs", "R_i[m]", "min_d[m]", "margin[m]",
+              "inside", "exit[s]", "viol_steps");
+  for (const auto& o : m.obstacles) {
+    std::printf("%4d %8.3f %10.4f %10.4f %7s %8s %10ld\n", o.id, o.safety_radius_m,
+                o.min_distance_m, o.min_margin_m, o.started_inside ? "yes" : "no",
+                o.exit_time_s ? std::to_string(*o.exit_time_s).substr(0, 6).c_str() : "-",
+                o.violation_steps);
+  }
+  std::printf("max rotor speed = %.1f rad/s, max tilt = %.2f deg\n", m.max_rotor_speed_rad_s,
+              m.max_tilt_rad * 180.0 / 3.14159265358979);
+  if (m.diverged)
+    std::printf("DIVERGED at t = %.4f s: %s\n", *m.diverged_time_s, m.diverged_reason.c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Fly a scenario with all components in one process (zero-order hold between loops)"};
+  std::string scenario_file;
+  std::string out_dir = "out/inprocess";
+  std::vector<std::string> overrides;
+  bool printed = false;
+  int decimation = 0;
+  app.add_option("scenario", scenario_file, "Scenario YAML file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("-o,--out", out_dir, "Output folder (created)")->capture_default_str();
+  app.add_option("--set", overrides, "Override a scenario key, e.g. --set duration_s=10");
+  app.add_flag("--printed", printed,
+               "Fly the paper as printed: all NOTES fixes off, ideal actuator");
+  app.add_option("--decimation", decimation, "Write every N-th plant step (default: scenario)")
+      ->check(CLI::PositiveNumber);
+  CLI11_PARSE(app, argc, argv);
+
+  if (printed) {
+    const auto& p = blf::printed_design_overrides();
+    overrides.insert(overrides.begin(), p.begin(), p.end());
+  }
+  blf::Scenario scenario;
+  try {
+    scenario = blf::load_scenario(scenario_file, overrides);
+  } catch (const blf::ScenarioError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+  if (decimation > 0) scenario.output.trajectory_decimation = decimation;
+
+  const std::filesystem::path out(out_dir);
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) {
+    spdlog::error("cannot create output folder {}: {}", out.string(), ec.message());
+    return 2;
+  }
+  spdlog::info("scenario {} ({}), {} s, output {}", scenario.name, scenario_file,
+               scenario.duration_s, out.string());
+
+  try {
+    blf::TrajectoryCsv csv(out / "trajectory.csv", scenario);
+    blf::ClosedLoopSimulation sim(scenario);
+    const long decim = scenario.output.trajectory_decimation;
+    const bool tty = isatty(STDERR_FILENO) != 0;
+    using clock = std::chrono::steady_clock;
+    const auto start = clock::now();
+    auto last_report = start;
+    long step = 0;
+    sim.run([&](const blf::StepRecord& r) {
+      if (step++ % decim == 0) csv.write(r);
+      if ((step & 1023) == 0 && clock::now() - last_report > std::chrono::seconds(1)) {
+        last_report = clock::now();
+        std::fprintf(stderr, tty ? "\r  t = %7.2f / %.1f s" : "  t = %.2f / %.1f s\n", r.t_s,
+                     scenario.duration_s);
+      }
+    });
+    if (tty && last_report != start) std::fputc('\n', stderr);
+    const double wall = std::chrono::duration<double>(clock::now() - start).count();
+    const blf::RunMetrics& m = sim.metrics();
+    std::ofstream(out / "metrics.json") << metrics_to_json(scenario, m, wall).dump(2) << '\n';
+    print_summary(m, wall);
+    return m.diverged ? 1 : 0;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+}
