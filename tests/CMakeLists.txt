@@ -17,3 +17,14 @@ target_link_libraries(scenario_tests PRIVATE blf_sim GTest::gtest_main blf_warni
 target_compile_definitions(scenario_tests PRIVATE
   BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
 gtest_discover_tests(scenario_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS scenario)
+target_sources(scenario_tests PRIVATE scenario/modes_test.cpp)
+
+# Integration tests: the executables, run as a user runs them.
+add_executable(integration_tests integration/inprocess_runner_test.cpp)
+target_link_libraries(integration_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main
+                                                blf_warnings)
+target_compile_definitions(integration_tests PRIVATE
+  BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios"
+  BLF_INPROCESS_BIN="$<TARGET_FILE:blf_inprocess>")
+add_dependencies(integration_tests blf_inprocess)
+gtest_discover_tests(integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS integration)
