@@ -23,12 +23,17 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_package(CycloneDDS REQUIRED)
 
 # Warnings as errors for project code only; dependencies come in as system includes.
 add_library(blf_warnings INTERFACE)
 target_compile_options(blf_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                                               -Wno-sign-conversion -Werror)
 
+set(BLF_GEN ${CMAKE_BINARY_DIR}/gen)  # build-time generated code (idl/CMakeLists.txt)
+add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(services)
 

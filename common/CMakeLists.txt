@@ -15,3 +15,22 @@ target_link_libraries(blf_sim PUBLIC blf_control blf_scenario PRIVATE blf_warnin
 # Scenario files -> typed configuration (reads files; kept apart from the math).
 add_library(blf_scenario scenario/scenario.cpp scenario/yaml_reader.cpp)
 target_link_libraries(blf_scenario PUBLIC blf_model blf_control PRIVATE yaml-cpp blf_warnings)
+
+# The middleware seam. Services link blf_bus and see only bus/bus.hpp and blf::msg; each vendor
+# lives in its own folder and target, and only those targets see vendor or generated headers.
+add_library(blf_bus_fastdds STATIC bus/fastdds/participant.cpp $<TARGET_OBJECTS:blf_msgs_fastdds>)
+target_include_directories(blf_bus_fastdds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                           SYSTEM PRIVATE ${BLF_GEN}/fastdds)
+target_link_libraries(blf_bus_fastdds PUBLIC blf_msgs PRIVATE fastrtps fastcdr blf_warnings)
+add_dependencies(blf_bus_fastdds blf_msgs_fastdds)
+
+add_library(blf_bus_cyclonedds STATIC bus/cyclonedds/participant.cpp
+                                      $<TARGET_OBJECTS:blf_msgs_cyclone>)
+target_include_directories(blf_bus_cyclonedds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                           SYSTEM PRIVATE ${BLF_GEN}/cyclone)
+target_link_libraries(blf_bus_cyclonedds PUBLIC blf_msgs PRIVATE CycloneDDS::ddsc blf_warnings)
+add_dependencies(blf_bus_cyclonedds blf_msgs_cyclone)
+
+add_library(blf_bus bus/bus.cpp bus/qos.cpp)
+target_include_directories(blf_bus PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(blf_bus PUBLIC blf_msgs PRIVATE blf_bus_fastdds blf_bus_cyclonedds blf_warnings)

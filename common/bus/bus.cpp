@@ -1,0 +1,56 @@
+#include "bus/bus.hpp"
+
+#include <cstdlib>
+
+#include "bus/cyclonedds/participant.hpp"
+#include "bus/fastdds/participant.hpp"
+
+namespace blf::bus {
+
+std::optional<Vendor> parse_vendor(std::string_view name) {
+  if (name == "fastdds") return Vendor::kFastDds;
+  if (name == "cyclonedds") return Vendor::kCycloneDds;
+  return std::nullopt;
+}
+
+const char* vendor_name(Vendor v) { return v == Vendor::kFastDds ? "fastdds" : "cyclonedds"; }
+
+Vendor default_vendor() {
+  const char* env = std::getenv("BLF_DDS_VENDOR");
+  if (env == nullptr || *env == '\0') return Vendor::kFastDds;
+  if (auto v = parse_vendor(env)) return *v;
+  throw BusError(std::string("BLF_DDS_VENDOR='") + env + "' is not fastdds or cyclonedds");
+}
+
+const char* event_name(EventKind k) {
+  switch (k) {
+    case EventKind::kDeadlineMissed: return "requested_deadline_missed";
+    case EventKind::kOfferedDeadlineMissed: return "offered_deadline_missed";
+    case EventKind::kIncompatibleQos: return "incompatible_qos";
+    case EventKind::kLivelinessChanged: return "liveliness_changed";
+    case EventKind::kLivelinessLost: return "liveliness_lost";
+    case EventKind::kSampleLost: return "sample_lost";
+    case EventKind::kSampleRejected: return "sample_rejected";
+    case EventKind::kMatched: return "matched";
+  }
+  return "unknown";
+}
+
+const char* topic_name(TopicId id) {
+  switch (id) {
+#define BLF_TOPIC_NAME(Type, Name) \
+  case TopicId::k##Type:           \
+    return Name;
+    BLF_FOR_EACH_TOPIC(BLF_TOPIC_NAME)
+#undef BLF_TOPIC_NAME
+  }
+  return "unknown";
+}
+
+std::unique_ptr<Participant> make_participant(Vendor vendor, const ParticipantOptions& options,
+                                              EventHandler on_event) {
+  if (vendor == Vendor::kFastDds) return make_fastdds_participant(options, std::move(on_event));
+  return make_cyclonedds_participant(options, std::move(on_event));
+}
+
+}  // namespace blf::bus

@@ -1,0 +1,132 @@
+#pragma once
+// The vendor-neutral publish/subscribe seam. Services see only this header and the plain message
+// structs (blf::msg, generated from idl/blf_msgs.idl). Fast DDS and Cyclone DDS live behind it,
+// in fastdds/ and cyclonedds/; nothing else includes a vendor header.
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include "bus/qos.hpp"
+#include "messages.hpp"
+
+namespace blf::bus {
+
+enum class Vendor : std::uint8_t { kFastDds = 0, kCycloneDds = 1 };
+
+// "fastdds" or "cyclonedds"; nullopt otherwise.
+std::optional<Vendor> parse_vendor(std::string_view name);
+const char* vendor_name(Vendor v);
+// The default vendor: $BLF_DDS_VENDOR if set (and valid), else Fast DDS.
+Vendor default_vendor();
+
+// Thrown when a participant cannot be created safely (e.g. the loopback profile did not load).
+class BusError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Middleware status events, reported to the service instead of being ignored.
+enum class EventKind {
+  kDeadlineMissed,         // a reader did not receive a sample within the deadline
+  kOfferedDeadlineMissed,  // a writer did not write within the deadline
+  kIncompatibleQos,        // a matching endpoint was refused for a QoS policy
+  kLivelinessChanged,      // a matched writer became alive or not alive
+  kLivelinessLost,         // this writer failed its liveliness
+  kSampleLost,
+  kSampleRejected,
+  kMatched,                // an endpoint matched or unmatched (informational)
+};
+const char* event_name(EventKind k);
+
+struct Event {
+  EventKind kind;
+  std::string topic;
+  std::string detail;      // e.g. the QoS policy, or "alive 1 not_alive 0"
+  std::int64_t total = 0;  // the vendor's running total for this status
+};
+// Called from middleware threads: must be thread-safe and must not block.
+using EventHandler = std::function<void(const Event&)>;
+
+enum class TopicId : int {
+#define BLF_TOPIC_ID(Type, Name) k##Type,
+  BLF_FOR_EACH_TOPIC(BLF_TOPIC_ID)
+#undef BLF_TOPIC_ID
+};
+const char* topic_name(TopicId id);
+
+template <class T>
+struct TopicOf;
+#define BLF_TOPIC_OF(Type, Name)                                \
+  template <>                                                   \
+  struct TopicOf<msg::Type> {                                   \
+    static constexpr TopicId id = TopicId::k##Type;             \
+    static constexpr const char* name = Name;                   \
+  };
+BLF_FOR_EACH_TOPIC(BLF_TOPIC_OF)
+#undef BLF_TOPIC_OF
+
+// Type-erased endpoints; `msg` points to the blf::msg struct of the endpoint's topic.
+class RawWriter {
+ public:
+  virtual ~RawWriter() = default;
+  virtual void write(const void* msg) = 0;
+  virtual int matched_readers() const = 0;
+};
+
+class RawReader {
+ public:
+  virtual ~RawReader() = default;
+  // Takes the oldest unread sample, if any.
+  virtual bool take(void* msg) = 0;
+  // Blocks until a sample is available or the timeout passes; true if one is available.
+  virtual bool wait(std::chrono::nanoseconds timeout) = 0;
+  virtual int matched_writers() const = 0;
+};
+
+struct ParticipantOptions {
+  int domain_id = 0;
+  std::string name;  // participant name, e.g. the service name
+};
+
+class Participant {
+ public:
+  virtual ~Participant() = default;
+  virtual Vendor vendor() const = 0;
+  virtual std::unique_ptr<RawWriter> make_writer(TopicId topic, const QosProfile& qos) = 0;
+  virtual std::unique_ptr<RawReader> make_reader(TopicId topic, const QosProfile& qos) = 0;
+};
+
+// Creates a participant of the given vendor pinned to loopback by its shipped configuration
+// (deploy/dds/). Throws BusError if that configuration is missing or did not take effect.
+std::unique_ptr<Participant> make_participant(Vendor vendor, const ParticipantOptions& options,
+                                              EventHandler on_event);
+
+template <class T>
+class Writer {
+ public:
+  Writer(Participant& p, const QosProfile& qos) : w_(p.make_writer(TopicOf<T>::id, qos)) {}
+  void write(const T& m) { w_->write(&m); }
+  int matched_readers() const { return w_->matched_readers(); }
+
+ private:
+  std::unique_ptr<RawWriter> w_;
+};
+
+template <class T>
+class Reader {
+ public:
+  Reader(Participant& p, const QosProfile& qos) : r_(p.make_reader(TopicOf<T>::id, qos)) {}
+  bool take(T& m) { return r_->take(&m); }
+  bool wait(std::chrono::nanoseconds timeout) { return r_->wait(timeout); }
+  int matched_writers() const { return r_->matched_writers(); }
+
+ private:
+  std::unique_ptr<RawReader> r_;
+};
+
+}  // namespace blf::bus
