@@ -9,8 +9,12 @@ add_library(blf_control
 target_link_libraries(blf_control PUBLIC blf_model PRIVATE blf_warnings)
 
 # Closed-loop composition of the library at the distributed system's loop rates.
-add_library(blf_sim sim/closed_loop.cpp sim/metrics.cpp sim/setup.cpp)
-target_link_libraries(blf_sim PUBLIC blf_control blf_scenario PRIVATE blf_warnings)
+add_library(blf_estimation estimation/cv_kalman.cpp)
+target_link_libraries(blf_estimation PUBLIC blf_model PRIVATE blf_warnings)
+
+# The five stages of the system and their in-process composition at the loop rates.
+add_library(blf_sim sim/stages.cpp sim/closed_loop.cpp sim/metrics.cpp sim/setup.cpp)
+target_link_libraries(blf_sim PUBLIC blf_control blf_estimation blf_scenario PRIVATE blf_warnings)
 
 # Scenario files -> typed configuration (reads files; kept apart from the math).
 add_library(blf_scenario scenario/scenario.cpp scenario/yaml_reader.cpp)

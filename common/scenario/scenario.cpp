@@ -266,6 +266,14 @@ ChanceConstraintConfig read_chance(const Value& v) {
   return c;
 }
 
+PerceptionConfig read_perception(const Value& v) {
+  const Map m = v.map({"measurement_cov_m2", "accel_noise_m_s2"});
+  PerceptionConfig p;
+  if (auto cov = m.find("measurement_cov_m2")) p.measurement_cov_m2 = checked_covariance_like(*cov, false);
+  m.get("accel_noise_m_s2", p.accel_noise_m_s2, gt(0));
+  return p;
+}
+
 void check_name(const Value& v, const std::string& name) {
   if (name.empty()) v.fail("must not be empty");
   for (const char ch : name) {
@@ -280,7 +288,7 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
       Value(doc, "", origin)
           .map({"name", "description", "duration_s", "seed", "rates", "vehicle", "initial_state",
                 "disturbance", "goal", "obstacles", "position_control", "attitude_control", "fixes",
-                "chance_constraint", "output"});
+                "chance_constraint", "perception", "output"});
   Scenario s;
   const Value name = root.at("name");
   s.name = name.string();
@@ -313,6 +321,7 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
   if (auto ac = root.find("attitude_control")) s.amfc = read_attitude_control(*ac);
   if (auto fx = root.find("fixes")) s.fixes = read_fixes(*fx);
   if (auto cc = root.find("chance_constraint")) s.chance = read_chance(*cc);
+  if (auto pe = root.find("perception")) s.perception = read_perception(*pe);
   if (s.chance.enabled) {
     for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
       if (!s.obstacles[i].semi_axes_m) {

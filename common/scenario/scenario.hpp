@@ -79,6 +79,13 @@ struct GoalConfig {
   double yaw_rad = 0.0;               // psi_d (Remark 8)
 };
 
+// Perception (obstacle tracks). A zero measurement covariance means noiseless: tracks are the
+// true obstacle states sampled at the perception rate, with covariance position_cov_m2.
+struct PerceptionConfig {
+  Mat3 measurement_cov_m2 = Mat3::Zero();  // Gaussian noise of each position measurement
+  double accel_noise_m_s2 = 1.0;           // white-acceleration std of the CV Kalman model
+};
+
 struct OutputConfig {
   int trajectory_decimation = 10;  // write every N-th plant step to trajectory.csv
 };
@@ -99,6 +106,7 @@ struct Scenario {
   AmfcParams amfc;
   FixesConfig fixes;
   ChanceConstraintConfig chance;
+  PerceptionConfig perception;
   OutputConfig output;
 };
 

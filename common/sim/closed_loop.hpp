@@ -1,29 +1,14 @@
 #pragma once
-// The whole flight in one process: plant, perception (truth sampled at its rate), BLF position
-// loop, attitude extraction, AMFC and mixer, each run at its own rate with zero-order hold in
-// between -- the same schedule the distributed system runs in lockstep.
+// The whole flight in one process: the five stages run at their own rates with zero-order hold
+// in between, in the order the distributed system runs them in lockstep.
 #include <functional>
 #include <vector>
 
-#include "control/amfc_attitude.hpp"
-#include "control/attitude_extraction.hpp"
-#include "control/blf_position.hpp"
-#include "control/waypoints.hpp"
 #include "scenario/scenario.hpp"
 #include "sim/metrics.hpp"
-#include "sim/setup.hpp"
+#include "sim/stages.hpp"
 
 namespace blf {
-
-// One obstacle track as perception hands it to the position controller.
-struct ObstacleTrack {
-  double stamp_s = 0.0;
-  Vec3 position_m = Vec3::Zero();
-  Vec3 velocity_m_s = Vec3::Zero();
-};
-
-// Predicts a track forward to time t with its velocity (constant-velocity model).
-Vec3 predict_track(const ObstacleTrack& track, double t_s);
 
 struct StepRecord {
   double t_s;
@@ -35,6 +20,13 @@ struct StepRecord {
   const AttitudeSetpoint* setpoint;
 };
 
+// The metrics every run reports, from the truth at each plant step.
+MetricsAccumulator make_metrics(const Scenario& s);
+// Truth for the metrics at time t.
+std::vector<ObstacleTruth> obstacle_truth_for_metrics(const Scenario& s,
+                                                      const std::vector<ObstacleSample>& truth,
+                                                      double t);
+
 class ClosedLoopSimulation {
  public:
   explicit ClosedLoopSimulation(const Scenario& scenario);
@@ -45,27 +37,13 @@ class ClosedLoopSimulation {
   const RunMetrics& metrics() const { return metrics_.result(); }
 
  private:
-  void perceive(double t);
-  void position_loop(double t);
-  void attitude_loop();
-
   const Scenario& s_;
-  QuadrotorParams plant_;
-  Disturbance disturbance_;
-  LoopDivisors div_;
-  double h_;
-  BlfPositionController blf_;
-  ExtractionParams extraction_;
-  AmfcAttitudeController amfc_;
-  RotorGeometry mixer_geometry_;
-  WaypointSequence waypoints_;
+  PlantStage plant_;
+  PerceptionStage perception_;
+  PositionStage position_;
+  AttitudeStage attitude_;
+  MixerStage mixer_;
   MetricsAccumulator metrics_;
-
-  QuadState state_;
-  std::vector<ObstacleTrack> tracks_;
-  std::vector<BlfPositionController::ObstacleInput> obstacle_inputs_;
-  AttitudeSetpoint setpoint_;
-  Vec4 rotor_speed_ = Vec4::Zero();
 };
 
 }  // namespace blf

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "control/scaling.hpp"
 #include "model/rotation.hpp"
 
 namespace blf {
@@ -14,8 +15,9 @@ constexpr double kMaxSpeedMS = 300.0;
 constexpr double kMaxGoalDistanceM = 1e4;
 }  // namespace
 
-MetricsAccumulator::MetricsAccumulator(std::vector<int> ids, Vec3 goal_m, double tol)
-    : goal_(std::move(goal_m)), goal_tolerance_(tol) {
+MetricsAccumulator::MetricsAccumulator(std::vector<int> ids, std::vector<double> exit_times_s,
+                                       Vec3 goal_m, double tol)
+    : exit_times_(std::move(exit_times_s)), goal_(std::move(goal_m)), goal_tolerance_(tol) {
   for (int id : ids) {
     ObstacleMetrics om;
     om.id = id;
@@ -67,7 +69,8 @@ bool MetricsAccumulator::observe(double t, const QuadState& s, const Vec4& rotor
         ++m_.safety_violations;
       }
     }
-    if (o.eta * o.radius_m >= d) {  // gamma_i >= 1: the barrier (10) is broken
+    const double eta = om.started_inside ? scaling(t, exit_times_[i]) : 1.0;  // (11)
+    if (eta * o.radius_m >= d) {  // gamma_i >= 1: the barrier (10) is broken
       diverge(t, "gamma_" + std::to_string(om.id) + " >= 1 (barrier crossed)");
     }
   }

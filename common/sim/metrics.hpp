@@ -37,13 +37,14 @@ struct RunMetrics {
 // The truth about one obstacle at one plant step.
 struct ObstacleTruth {
   Vec3 position_m;
-  double radius_m;
-  double eta;  // eta_i(t) of (11), for the barrier gamma_i = eta R / d
+  double radius_m;  // R_i(t)
 };
 
 class MetricsAccumulator {
  public:
-  MetricsAccumulator(std::vector<int> obstacle_ids, Vec3 goal_m, double goal_tolerance_m);
+  // exit_times_s: T_{s,i} of (11), for the barrier gamma_i = eta_i R_i / d_i on the truth.
+  MetricsAccumulator(std::vector<int> obstacle_ids, std::vector<double> exit_times_s, Vec3 goal_m,
+                     double goal_tolerance_m);
 
   // Call once per plant step with the state at time t and the rotor speeds applied from t.
   // Returns false once the run has diverged in a way that makes further steps meaningless
@@ -58,6 +59,7 @@ class MetricsAccumulator {
   void diverge(double t, std::string reason);
 
   RunMetrics m_;
+  std::vector<double> exit_times_;
   Vec3 goal_;
   double goal_tolerance_;
   bool first_ = true;
