@@ -38,3 +38,8 @@ add_dependencies(blf_bus_cyclonedds blf_msgs_cyclone)
 add_library(blf_bus bus/bus.cpp bus/qos.cpp)
 target_include_directories(blf_bus PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(blf_bus PUBLIC blf_msgs PRIVATE blf_bus_fastdds blf_bus_cyclonedds blf_warnings)
+
+# Service runtime: clocks, signals, loop statistics (never linked into the math).
+add_library(blf_runtime runtime/signals.cpp runtime/loop_stats.cpp)
+target_include_directories(blf_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(blf_runtime PUBLIC nlohmann_json::nlohmann_json PRIVATE blf_warnings)

@@ -1,3 +1,18 @@
-add_executable(blf_inprocess inprocess_runner/main.cpp inprocess_runner/outputs.cpp)
-target_link_libraries(blf_inprocess PRIVATE blf_sim CLI11::CLI11 nlohmann_json::nlohmann_json
-                                            spdlog::spdlog blf_warnings)
+# What every executable shares: outputs; and for the DDS services, the service skeleton.
+add_library(blf_outputs common/outputs.cpp)
+target_include_directories(blf_outputs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(blf_outputs PUBLIC blf_sim nlohmann_json::nlohmann_json PRIVATE blf_warnings)
+
+add_library(blf_service common/service.cpp)
+target_include_directories(blf_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(blf_service PUBLIC blf_bus blf_runtime blf_outputs blf_sim spdlog::spdlog
+                                         CLI11::CLI11 PRIVATE blf_warnings)
+
+add_executable(blf_inprocess inprocess_runner/main.cpp)
+target_link_libraries(blf_inprocess PRIVATE blf_outputs CLI11::CLI11 spdlog::spdlog blf_warnings)
+
+# One executable per service of the distributed system.
+foreach(svc plant_sim perception position_control attitude_control mixer)
+  add_executable(${svc} ${svc}/main.cpp)
+  target_link_libraries(${svc} PRIVATE blf_service blf_warnings)
+endforeach()

@@ -28,3 +28,31 @@ target_compile_definitions(integration_tests PRIVATE
   BLF_INPROCESS_BIN="$<TARGET_FILE:blf_inprocess>")
 add_dependencies(integration_tests blf_inprocess)
 gtest_discover_tests(integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS integration)
+
+# Bus integration tests: real DDS on loopback for every (writer, reader) vendor pair, and the
+# Fast DDS guard (each case in a fresh bus_guard_probe process). Domain 42; the vendor configs of
+# deploy/dds pin all traffic to 127.0.0.1.
+add_executable(bus_guard_probe integration/bus_guard_probe.cpp)
+target_link_libraries(bus_guard_probe PRIVATE blf_bus blf_warnings)
+add_executable(bus_tests integration/bus_test.cpp)
+target_link_libraries(bus_tests PRIVATE blf_bus GTest::gtest_main blf_warnings)
+target_compile_definitions(bus_tests PRIVATE
+  BLF_GUARD_PROBE_BIN="$<TARGET_FILE:bus_guard_probe>"
+  BLF_FASTDDS_PROFILE="${PROJECT_SOURCE_DIR}/deploy/dds/fastdds_loopback.xml")
+add_dependencies(bus_tests bus_guard_probe)
+# RESOURCE_LOCK: the cases share domain 42 and must not run concurrently under ctest -j.
+gtest_discover_tests(bus_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS bus TIMEOUT 60 RESOURCE_LOCK blf_dds_domain_42)
+# The loopback configurations for every discovered case. (gtest_discover_tests PROPERTIES
+# ENVIRONMENT keeps only the first variable of a list on CMake 3.25: it re-splits the list at
+# each of several expansions. A ctest include run after the discovered list is robust.)
+set(BLF_BUS_TEST_ENV
+  "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/dds/fastdds_loopback.xml"
+  "SKIP_DEFAULT_XML_FILE=1"
+  "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/deploy/dds/cyclonedds_loopback.xml")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bus_tests_env.cmake
+  "if(bus_tests_TESTS)\n"
+  "  set_tests_properties(\${bus_tests_TESTS} PROPERTIES ENVIRONMENT \"${BLF_BUS_TEST_ENV}\")\n"
+  "endif()\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
+             ${CMAKE_CURRENT_BINARY_DIR}/bus_tests_env.cmake)

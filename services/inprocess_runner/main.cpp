@@ -9,32 +9,8 @@
 #include <cstdio>
 #include <iostream>
 
-#include "outputs.hpp"
+#include "common/outputs.hpp"
 
-namespace {
-
-void print_summary(const blf::RunMetrics& m, double wall_s) {
-  std::printf("simulated %.3f s in %.3f s wall (%.0fx real time), %ld plant steps\n", m.duration_s,
-              wall_s, wall_s > 0 ? m.duration_s / wall_s : 0.0, m.sim_steps);
-  std::printf("final |e1| = %.4f m, time to goal = %s, safety violations = %ld\n",
-              m.final_position_error_m,
-              m.time_to_goal_s ? (std::to_string(*m.time_to_goal_s) + " s").c_str() : "never",
-              m.safety_violations);
-  std::printf("%4s %8s %10s %10s %7s %8s %10s\n", "obs", "R_i[m]", "min_d[m]", "margin[m]",
-              "inside", "exit[s]", "viol_steps");
-  for (const auto& o : m.obstacles) {
-    std::printf("%4d %8.3f %10.4f %10.4f %7s %8s %10ld\n", o.id, o.safety_radius_m,
-                o.min_distance_m, o.min_margin_m, o.started_inside ? "yes" : "no",
-                o.exit_time_s ? std::to_string(*o.exit_time_s).substr(0, 6).c_str() : "-",
-                o.violation_steps);
-  }
-  std::printf("max rotor speed = %.1f rad/s, max tilt = %.2f deg\n", m.max_rotor_speed_rad_s,
-              m.max_tilt_rad * 180.0 / 3.14159265358979);
-  if (m.diverged)
-    std::printf("DIVERGED at t = %.4f s: %s\n", *m.diverged_time_s, m.diverged_reason.c_str());
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Fly a scenario with all components in one process (zero-order hold between loops)"};
@@ -78,7 +54,7 @@ int main(int argc, char** argv) {
                scenario.duration_s, out.string());
 
   try {
-    blf::TrajectoryCsv csv(out / "trajectory.csv", scenario);
+    blf::TrajectoryCsv csv(out / "trajectory.csv", scenario, true);
     blf::ClosedLoopSimulation sim(scenario);
     const long decim = scenario.output.trajectory_decimation;
     const bool tty = isatty(STDERR_FILENO) != 0;
@@ -97,8 +73,8 @@ int main(int argc, char** argv) {
     if (tty && last_report != start) std::fputc('\n', stderr);
     const double wall = std::chrono::duration<double>(clock::now() - start).count();
     const blf::RunMetrics& m = sim.metrics();
-    std::ofstream(out / "metrics.json") << metrics_to_json(scenario, m, wall).dump(2) << '\n';
-    print_summary(m, wall);
+    std::ofstream(out / "metrics.json") << metrics_to_json(scenario, m, wall, "inprocess").dump(2) << '\n';
+    blf::print_summary(m, wall);
     return m.diverged ? 1 : 0;
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

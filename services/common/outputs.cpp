@@ -1,20 +1,25 @@
 #include "outputs.hpp"
 
+#include <cstdio>
 #include <stdexcept>
 
 namespace blf {
 
-TrajectoryCsv::TrajectoryCsv(const std::filesystem::path& file, const Scenario& s) : out_(file) {
+TrajectoryCsv::TrajectoryCsv(const std::filesystem::path& file, const Scenario& s,
+                             bool controller_columns)
+    : out_(file), controller_columns_(controller_columns) {
   if (!out_) throw std::runtime_error("cannot write " + file.string());
-  out_.precision(9);
+  out_.precision(17);
   out_ << "t_s,px_m,py_m,pz_m,vx_m_s,vy_m_s,vz_m_s,roll_rad,pitch_rad,yaw_rad,"
-          "wx_rad_s,wy_rad_s,wz_rad_s,rotor1_rad_s,rotor2_rad_s,rotor3_rad_s,rotor4_rad_s,"
-          "e1x_m,e1y_m,e1z_m,fq_hat,thrust_sp_N,roll_sp_rad,pitch_sp_rad";
+          "wx_rad_s,wy_rad_s,wz_rad_s,rotor1_rad_s,rotor2_rad_s,rotor3_rad_s,rotor4_rad_s";
   for (const auto& o : s.obstacles) {
     const std::string p = "obs" + std::to_string(o.id);
     out_ << ',' << p << "_x_m," << p << "_y_m," << p << "_z_m";
   }
-  for (const auto& o : s.obstacles) out_ << ",gamma" << o.id;
+  if (controller_columns_) {
+    out_ << ",e1x_m,e1y_m,e1z_m,fq_hat,thrust_sp_N,roll_sp_rad,pitch_sp_rad";
+    for (const auto& o : s.obstacles) out_ << ",gamma" << o.id;
+  }
   out_ << '\n';
 }
 
@@ -27,11 +32,13 @@ void TrajectoryCsv::write(const StepRecord& r) {
   v3(x.euler_rad);
   v3(x.body_rate_rad_s);
   for (int k = 0; k < 4; ++k) out_ << ',' << r.rotor_speed_rad_s[k];
-  v3(r.position_terms->e1);
-  out_ << ',' << r.fq_hat << ',' << r.setpoint->thrust_N << ',' << r.setpoint->euler_rad[0] << ','
-       << r.setpoint->euler_rad[1];
   for (const Vec3& p : r.obstacle_position_m) v3(p);
-  for (double g : r.position_terms->distance_ratio) out_ << ',' << g;
+  if (controller_columns_) {
+    v3(r.position_terms->e1);
+    out_ << ',' << r.fq_hat << ',' << r.setpoint->thrust_N << ',' << r.setpoint->euler_rad[0]
+         << ',' << r.setpoint->euler_rad[1];
+    for (double g : r.position_terms->distance_ratio) out_ << ',' << g;
+  }
   out_ << '\n';
 }
 
@@ -42,11 +49,12 @@ nlohmann::json opt(const std::optional<T>& v) {
 }
 }  // namespace
 
-nlohmann::json metrics_to_json(const Scenario& s, const RunMetrics& m, double wall_time_s) {
+nlohmann::json metrics_to_json(const Scenario& s, const RunMetrics& m, double wall_time_s,
+                               const std::string& mode) {
   nlohmann::json j;
   j["scenario"] = s.name;
   j["scenario_file"] = s.source_file.string();
-  j["mode"] = "inprocess";
+  j["mode"] = mode;
   j["duration_s"] = m.duration_s;
   j["sim_steps"] = m.sim_steps;
   j["wall_time_s"] = wall_time_s;
@@ -74,8 +82,31 @@ nlohmann::json metrics_to_json(const Scenario& s, const RunMetrics& m, double wa
   j["fixes"] = {{"thrust_floor", s.fixes.thrust_floor},
                 {"scale_torque_disturbance", s.fixes.scale_torque_disturbance},
                 {"zero_euler_accel_feedforward", s.fixes.zero_euler_accel_feedforward},
-                {"attractive_speed_limit", s.fixes.attractive_speed_limit}};
+                {"attractive_speed_limit", s.fixes.attractive_speed_limit},
+                {"adaptive_gain_projection", s.fixes.adaptive_gain_projection}};
   return j;
 }
+
+void print_summary(const RunMetrics& m, double wall_s) {
+  std::printf("simulated %.3f s in %.3f s wall (%.0fx real time), %ld plant steps\n", m.duration_s,
+              wall_s, wall_s > 0 ? m.duration_s / wall_s : 0.0, m.sim_steps);
+  std::printf("final |e1| = %.4f m, time to goal = %s, safety violations = %ld\n",
+              m.final_position_error_m,
+              m.time_to_goal_s ? (std::to_string(*m.time_to_goal_s) + " s").c_str() : "never",
+              m.safety_violations);
+  std::printf("%4s %8s %10s %10s %7s %8s %10s\n", "obs", "R_i[m]", "min_d[m]", "margin[m]",
+              "inside", "exit[s]", "viol_steps");
+  for (const auto& o : m.obstacles) {
+    std::printf("%4d %8.3f %10.4f %10.4f %7s %8s %10ld\n", o.id, o.safety_radius_m,
+                o.min_distance_m, o.min_margin_m, o.started_inside ? "yes" : "no",
+                o.exit_time_s ? std::to_string(*o.exit_time_s).substr(0, 6).c_str() : "-",
+                o.violation_steps);
+  }
+  std::printf("max rotor speed = %.1f rad/s, max tilt = %.2f deg\n", m.max_rotor_speed_rad_s,
+              m.max_tilt_rad * 180.0 / 3.14159265358979);
+  if (m.diverged)
+    std::printf("DIVERGED at t = %.4f s: %s\n", *m.diverged_time_s, m.diverged_reason.c_str());
+}
+
 
 }  // namespace blf

@@ -1,0 +1,50 @@
+#include "runtime/loop_stats.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <numeric>
+
+namespace blf::runtime {
+
+nlohmann::json Samples::summary_ms() const {
+  if (v_.empty()) return {{"count", 0}};
+  std::vector<std::int64_t> s = v_;
+  std::sort(s.begin(), s.end());
+  auto pct = [&](double p) {
+    return static_cast<double>(s[static_cast<std::size_t>(p * static_cast<double>(s.size() - 1))]) * 1e-6;
+  };
+  const double mean =
+      std::accumulate(s.begin(), s.end(), 0.0, [](double a, std::int64_t b) { return a + static_cast<double>(b); }) /
+      static_cast<double>(s.size()) * 1e-6;
+  return {{"count", s.size()}, {"mean", mean}, {"p50", pct(0.5)}, {"p99", pct(0.99)},
+          {"max", static_cast<double>(s.back()) * 1e-6}};
+}
+
+void LoopStats::tick(std::int64_t now) {
+  if (last_ns_ >= 0) {
+    const std::int64_t p = now - last_ns_;
+    periods_.add(p);
+    jitter_.add(std::llabs(p - period_ns_));
+  }
+  last_ns_ = now;
+}
+
+Samples& LoopStats::input_age(const std::string& input) {
+  for (auto& [name, s] : ages_) {
+    if (name == input) return s;
+  }
+  ages_.emplace_back(input, Samples{});
+  return ages_.back().second;
+}
+
+nlohmann::json LoopStats::to_json() const {
+  nlohmann::json j;
+  j["target_period_ms"] = static_cast<double>(period_ns_) * 1e-6;
+  j["period_ms"] = periods_.summary_ms();
+  j["jitter_ms"] = jitter_.summary_ms();
+  j["missed_deadlines"] = missed_;
+  for (const auto& [name, s] : ages_) j["input_age_ms"][name] = s.summary_ms();
+  return j;
+}
+
+}  // namespace blf::runtime

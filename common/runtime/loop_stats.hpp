@@ -1,0 +1,40 @@
+#pragma once
+// Statistics of a periodic loop and of the ages of its inputs, for real-time runs.
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace blf::runtime {
+
+// Percentiles over recorded samples [ns]; keeps every sample (a 60 s run at 1 kHz is 480 KB).
+class Samples {
+ public:
+  void add(std::int64_t v) { v_.push_back(v); }
+  std::size_t count() const { return v_.size(); }
+  // {count, mean, p50, p99, max} in milliseconds.
+  nlohmann::json summary_ms() const;
+
+ private:
+  std::vector<std::int64_t> v_;
+};
+
+class LoopStats {
+ public:
+  explicit LoopStats(double rate_hz) : period_ns_(static_cast<std::int64_t>(1e9 / rate_hz)) {}
+  // Call at the start of each iteration with the monotonic time.
+  void tick(std::int64_t now_ns);
+  // An iteration that ended after its next release time.
+  void missed_deadline() { ++missed_; }
+  Samples& input_age(const std::string& input);
+  nlohmann::json to_json() const;
+
+ private:
+  std::int64_t period_ns_;
+  std::int64_t last_ns_ = -1;
+  Samples periods_, jitter_;
+  long missed_ = 0;
+  std::vector<std::pair<std::string, Samples>> ages_;
+};
+
+}  // namespace blf::runtime

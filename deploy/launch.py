@@ -1,0 +1,301 @@
+#!/usr/bin/env python3
+"""Launches the blfnav services for one scenario and supervises them.
+
+Starts plant_sim, perception, position_control, attitude_control and mixer as separate
+processes on DDS (each on Fast DDS or Cyclone DDS, mixed allowed), pinned to loopback by the
+configs in deploy/dds/. Waits until every service reports ready, shows progress in simulated
+time, and stops everything when the plant finishes, when any service dies, or on Ctrl-C.
+Children are tracked by PID (and get SIGTERM if this launcher dies), so none is left behind.
+
+Writes into the output folder: one <service>.log per service, each service's <service>.json,
+the plant's trajectory.csv, and metrics.json (plant metrics merged with every service's stats).
+
+Exit codes: 0 flown, 1 the run diverged, 2 bad input, 3 readiness timed out,
+4 a service failed, 130 interrupted.
+"""
+import argparse
+import ctypes
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+SERVICES = ["plant_sim", "perception", "position_control", "attitude_control", "mixer"]
+VENDORS = ["fastdds", "cyclonedds"]
+PR_SET_PDEATHSIG = 1
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(
+        prog="deploy/launch.sh", description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Example: deploy/launch.sh deploy/scenarios/s3_start_inside.yaml "
+               "--vendor fastdds --vendor-of plant_sim=cyclonedds --mode lockstep --out out/s3")
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--out", default=None, help="output folder (default out/<scenario name>)")
+    p.add_argument("--mode", choices=["lockstep", "realtime"], default="lockstep",
+                   help="lockstep (simulated time, deterministic) or realtime (wall clock)")
+    p.add_argument("--vendor", choices=VENDORS, default=os.environ.get("BLF_DDS_VENDOR", "fastdds"),
+                   help="DDS vendor for every service (default $BLF_DDS_VENDOR or fastdds)")
+    p.add_argument("--vendor-of", action="append", default=[], metavar="SERVICE=VENDOR",
+                   help="vendor of one service, e.g. plant_sim=cyclonedds (repeatable)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="scenario override passed to every service (repeatable)")
+    p.add_argument("--only", default=",".join(SERVICES),
+                   help="comma list of services to start (the plant still waits for all five)")
+    p.add_argument("--domain", type=int, default=int(os.environ.get("BLF_DDS_DOMAIN", "0")),
+                   help="DDS domain id (default $BLF_DDS_DOMAIN or 0)")
+    p.add_argument("--ready-timeout", type=float, default=30.0,
+                   help="seconds to wait for every service to be ready")
+    p.add_argument("--input-timeout", type=float, default=20.0,
+                   help="lockstep: seconds a service waits for an input before failing")
+    p.add_argument("--bin-dir", default=os.environ.get("BLF_BIN_DIR", str(ROOT / "build" / "services")),
+                   help="folder with the service executables")
+    p.add_argument("--kill", action="append", default=[], metavar="SERVICE:SECONDS",
+                   help="fault test: SIGKILL SERVICE this many seconds after all are ready")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    a = p.parse_args(argv)
+    a.vendors = {s: a.vendor for s in SERVICES}
+    for item in a.vendor_of:
+        svc, _, vendor = item.partition("=")
+        if svc not in SERVICES or vendor not in VENDORS:
+            p.error(f"--vendor-of {item}: expected SERVICE=VENDOR with SERVICE in "
+                    f"{', '.join(SERVICES)} and VENDOR in {', '.join(VENDORS)}")
+        a.vendors[svc] = vendor
+    a.only = [s for s in a.only.split(",") if s]
+    for s in a.only:
+        if s not in SERVICES:
+            p.error(f"--only: unknown service {s}")
+    a.kills = []
+    for item in a.kill:
+        svc, _, secs = item.partition(":")
+        if svc not in SERVICES:
+            p.error(f"--kill {item}: unknown service {svc}")
+        a.kills.append((svc, float(secs)))
+    return a
+
+
+def dds_environment():
+    env = dict(os.environ)
+    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(ROOT / "deploy/dds/fastdds_loopback.xml")
+    env["SKIP_DEFAULT_XML_FILE"] = "1"
+    env["CYCLONEDDS_URI"] = "file://" + str(ROOT / "deploy/dds/cyclonedds_loopback.xml")
+    return env
+
+
+def die_with_parent():
+    """Runs in the child before exec: SIGTERM it if the launcher dies (no orphans)."""
+    libc = ctypes.CDLL("libc.so.6", use_errno=True)
+    libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+class Launcher:
+    def __init__(self, args):
+        self.a = args
+        self.procs = {}  # name -> Popen
+        self.logs = {}
+        self.interrupted = False
+        self.bin = pathlib.Path(args.bin_dir)
+        self.out = pathlib.Path(args.out)
+        self.env = dds_environment()
+
+    def common_args(self, name):
+        args = [str(self.bin / name), "--scenario", self.a.scenario, "--mode", self.a.mode,
+                "--out", str(self.out), "--domain", str(self.a.domain), "--vendor",
+                self.a.vendors[name], "--input-timeout", str(self.a.input_timeout)]
+        for s in self.a.set:
+            args += ["--set", s]
+        return args
+
+    def validate(self):
+        exe = self.bin / "plant_sim"
+        if not exe.exists():
+            sys.exit(f"launch: {exe} not found; build first (deploy/build.sh) or pass --bin-dir")
+        r = subprocess.run(self.common_args("plant_sim") + ["--validate"], env=self.env,
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            sys.stderr.write(r.stderr or r.stdout)
+            sys.exit(2)
+
+    def start(self):
+        self.started_at = time.time()
+        ready = self.out / "ready"
+        ready.mkdir(parents=True, exist_ok=True)
+        for f in ready.iterdir():
+            f.unlink()
+        for name in self.a.only:
+            log = open(self.out / f"{name}.log", "w")
+            self.logs[name] = log
+            self.procs[name] = subprocess.Popen(
+                self.common_args(name), stdout=log, stderr=subprocess.STDOUT, env=self.env,
+                preexec_fn=die_with_parent)
+        self.say("started " + ", ".join(f"{n} (pid {p.pid}, {self.a.vendors[n]})"
+                                        for n, p in self.procs.items()))
+
+    def say(self, text):
+        print(f"launch: {text}", flush=True)
+
+    def died(self):
+        """Name and exit code of a service that exited, if any."""
+        for name, p in self.procs.items():
+            rc = p.poll()
+            if rc is not None:
+                return name, rc
+        return None
+
+    def tail(self, name, n=5):
+        try:
+            lines = (self.out / f"{name}.log").read_text(errors="replace").splitlines()
+        except OSError:
+            return ""
+        return "\n".join("    " + l for l in lines[-n:])
+
+    def wait_ready(self):
+        deadline = time.monotonic() + self.a.ready_timeout
+        while time.monotonic() < deadline and not self.interrupted:
+            missing = [n for n in SERVICES if not (self.out / "ready" / n).exists()]
+            if not missing:
+                return 0
+            d = self.died()
+            if d:
+                name, rc = d
+                self.say(f"{name} exited with code {rc} before it was ready:\n{self.tail(name)}")
+                return 2 if rc == 2 else 4
+            time.sleep(0.05)
+        if self.interrupted:
+            return 130
+        missing = [n for n in SERVICES if not (self.out / "ready" / n).exists()]
+        self.say(f"timed out after {self.a.ready_timeout:g} s waiting for: {', '.join(missing)} "
+                 f"(not ready)")
+        return 3
+
+    def progress(self):
+        try:
+            with open(self.out / "plant_sim.log", "rb") as f:
+                f.seek(0, 2)
+                f.seek(max(0, f.tell() - 400))
+                lines = f.read().decode(errors="replace").splitlines()
+        except OSError:
+            return None
+        for line in reversed(lines):
+            if "progress t = " in line:
+                return line.split("progress ")[1]
+        return None
+
+    def supervise(self):
+        t0 = time.monotonic()
+        kills = list(self.a.kills)
+        last_shown = None
+        while not self.interrupted:
+            for item in list(kills):
+                if time.monotonic() - t0 >= item[1] and item[0] in self.procs:
+                    self.say(f"fault injection: SIGKILL {item[0]} (pid {self.procs[item[0]].pid})")
+                    self.procs[item[0]].send_signal(signal.SIGKILL)
+                    kills.remove(item)
+            plant = self.procs.get("plant_sim")
+            if plant is not None and plant.poll() is not None:
+                return self.finish_after_plant(plant.returncode)
+            for name, p in self.procs.items():
+                rc = p.poll()
+                if rc is not None and rc != 0:
+                    self.say(f"{name} (pid {p.pid}) died with code {rc}; stopping the run:\n"
+                             f"{self.tail(name)}")
+                    return 4
+            if not self.a.quiet:
+                prog = self.progress()
+                if prog and prog != last_shown:
+                    self.say(prog)
+                    last_shown = prog
+            time.sleep(0.1 if self.a.quiet else 0.5)
+        return 130
+
+    def finish_after_plant(self, rc):
+        # The others end by themselves once they see the plant finished; give them a moment.
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and any(p.poll() is None for p in self.procs.values()):
+            time.sleep(0.05)
+        bad = [(n, p.returncode) for n, p in self.procs.items()
+               if p.returncode is not None and p.returncode != 0 and n != "plant_sim"]
+        if rc not in (0, 1):
+            self.say(f"plant_sim failed with code {rc}:\n{self.tail('plant_sim')}")
+            return 4
+        for n, c in bad:
+            self.say(f"{n} exited with code {c}:\n{self.tail(n)}")
+        return 4 if bad else rc
+
+    def stop_all(self):
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        deadline = time.monotonic() + 5.0
+        for name, p in self.procs.items():
+            try:
+                p.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                self.say(f"{name} (pid {p.pid}) ignored SIGTERM; SIGKILL")
+                p.kill()
+                p.wait()
+        for log in self.logs.values():
+            log.close()
+        self.check_shm()
+
+    def check_shm(self):
+        """The shipped Fast DDS profile uses UDP only, so no /dev/shm segment may be left."""
+        left = [f.name for f in pathlib.Path("/dev/shm").glob("fastrtps_*")
+                if f.stat().st_mtime >= self.started_at]
+        if left:
+            self.say(f"warning: /dev/shm leftovers from this run: {', '.join(left)}")
+
+    def merge_metrics(self, rc):
+        merged = {}
+        plant = self.out / "plant_metrics.json"
+        if plant.exists():
+            merged = json.loads(plant.read_text())
+        merged["deployment"] = {"mode": self.a.mode, "vendors": self.a.vendors,
+                                "launcher_exit_code": rc}
+        merged["services"] = {}
+        for name in SERVICES:
+            f = self.out / f"{name}.json"
+            if f.exists():
+                merged["services"][name] = json.loads(f.read_text())
+        (self.out / "metrics.json").write_text(json.dumps(merged, indent=2) + "\n")
+
+
+def main(argv):
+    a = parse_args(argv)
+    if a.out is None:
+        a.out = str(ROOT / "out" / pathlib.Path(a.scenario).stem)
+    pathlib.Path(a.out).mkdir(parents=True, exist_ok=True)
+    for stale in ("metrics.json", "plant_metrics.json"):
+        (pathlib.Path(a.out) / stale).unlink(missing_ok=True)
+    launcher = Launcher(a)
+    launcher.validate()
+
+    def on_signal(signum, _frame):
+        launcher.interrupted = True
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+
+    rc = 4
+    try:
+        launcher.start()
+        rc = launcher.wait_ready()
+        if rc == 0:
+            launcher.say(f"all ready ({a.mode}); flying {a.scenario}")
+            rc = launcher.supervise()
+    finally:
+        if launcher.interrupted:
+            launcher.say("interrupted; stopping every service")
+            rc = 130
+        launcher.stop_all()
+        launcher.merge_metrics(rc)
+    launcher.say(f"done, exit code {rc}; outputs in {a.out}")
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

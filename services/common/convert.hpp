@@ -1,0 +1,31 @@
+#pragma once
+// blf::msg <-> library types. Copies only: the values pass through exactly.
+#include <array>
+
+#include "messages.hpp"
+#include "model/quadrotor.hpp"
+
+namespace blf::svc {
+
+inline Vec3 vec3(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+inline std::array<double, 3> arr3(const Vec3& v) { return {v[0], v[1], v[2]}; }
+inline Vec4 vec4(const std::array<double, 4>& a) { return {a[0], a[1], a[2], a[3]}; }
+inline std::array<double, 4> arr4(const Vec4& v) { return {v[0], v[1], v[2], v[3]}; }
+inline Mat3 mat3(const std::array<double, 9>& a) {
+  Mat3 m;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) m(r, c) = a[static_cast<std::size_t>(3 * r + c)];
+  return m;
+}
+inline std::array<double, 9> arr9(const Mat3& m) {
+  std::array<double, 9> a{};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) a[static_cast<std::size_t>(3 * r + c)] = m(r, c);
+  return a;
+}
+
+inline QuadState to_state(const msg::VehicleState& m) {
+  return {vec3(m.position_m), vec3(m.velocity_m_s), vec3(m.euler_rad), vec3(m.body_rate_rad_s)};
+}
+
+}  // namespace blf::svc

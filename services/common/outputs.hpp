@@ -1,0 +1,31 @@
+#pragma once
+// Files the runner writes into its output folder: trajectory.csv and metrics.json.
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "scenario/scenario.hpp"
+#include "sim/closed_loop.hpp"
+
+namespace blf {
+
+// One row per (decimated) plant step, full precision (17 significant digits) so that runs can be
+// compared bit for bit. The controller columns are written when the record carries them.
+class TrajectoryCsv {
+ public:
+  TrajectoryCsv(const std::filesystem::path& file, const Scenario& s, bool controller_columns);
+  void write(const StepRecord& r);
+
+ private:
+  std::ofstream out_;
+  bool controller_columns_;
+};
+
+// metrics.json; `mode` is "inprocess", "lockstep" or "realtime".
+nlohmann::json metrics_to_json(const Scenario& s, const RunMetrics& m, double wall_time_s,
+                               const std::string& mode);
+
+// The human summary printed at the end of a run.
+void print_summary(const RunMetrics& m, double wall_time_s);
+
+}  // namespace blf

@@ -1,0 +1,198 @@
+#include "service.hpp"
+
+#include <cstdio>
+#include <fstream>
+
+namespace blf::svc {
+
+const char* service_name(ServiceId id) {
+  switch (id) {
+    case ServiceId::kPlantSim: return "plant_sim";
+    case ServiceId::kPerception: return "perception";
+    case ServiceId::kPositionControl: return "position_control";
+    case ServiceId::kAttitudeControl: return "attitude_control";
+    case ServiceId::kMixer: return "mixer";
+    case ServiceId::kRecorder: return "recorder";
+  }
+  return "unknown";
+}
+
+void EventCounters::on_event(const bus::Event& e) {
+  if (e.kind == bus::EventKind::kMatched) return;  // informational only
+  const std::int64_t now = runtime::monotonic_ns();
+  std::lock_guard lock(mu_);
+  Entry& en = entries_[{static_cast<int>(e.kind), e.topic}];
+  ++en.count;
+  if (now - en.last_log_ns >= 1'000'000'000) {  // bounded: once per second per kind and topic
+    spdlog::warn("{} on {}: {} (total {}, {} more since last report)", bus::event_name(e.kind),
+                 e.topic, e.detail, en.count, en.unlogged);
+    en.last_log_ns = now;
+    en.unlogged = 0;
+  } else {
+    ++en.unlogged;
+  }
+}
+
+long EventCounters::count(bus::EventKind kind) const {
+  std::lock_guard lock(mu_);
+  long n = 0;
+  for (const auto& [key, en] : entries_) {
+    if (key.first == static_cast<int>(kind)) n += en.count;
+  }
+  return n;
+}
+
+nlohmann::json EventCounters::to_json() const {
+  std::lock_guard lock(mu_);
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [key, en] : entries_) {
+    j[bus::event_name(static_cast<bus::EventKind>(key.first))][key.second] = en.count;
+  }
+  return j;
+}
+
+Service::Service(ServiceId id, int argc, char** argv,
+                 const std::function<void(CLI::App&)>& add_options)
+    : id_(id) {
+  spdlog::set_pattern(std::string("[%H:%M:%S.%e] [") + name() + "] [%l] %v");
+  CLI::App app{std::string("blfnav ") + name()};
+  std::string scenario_file, vendor = "", mode = "lockstep", out = ".";
+  std::vector<std::string> overrides;
+  app.add_option("--scenario", scenario_file, "Scenario YAML file")->required();
+  app.add_option("--set", overrides, "Override a scenario key (key=value)");
+  app.add_option("--vendor", vendor, "fastdds or cyclonedds (default: $BLF_DDS_VENDOR, else fastdds)");
+  app.add_option("--mode", mode, "lockstep or realtime")->capture_default_str();
+  app.add_option("--out", out, "Output folder")->capture_default_str();
+  app.add_option("--domain", domain_id_, "DDS domain id")->capture_default_str();
+  app.add_option("--vehicle-id", vehicle_id_, "Vehicle id (topic key)")->capture_default_str();
+  app.add_option("--input-timeout", input_timeout_s_, "Lockstep: max wait for an input [s]")
+      ->capture_default_str();
+  bool validate_only = false;
+  app.add_flag("--validate", validate_only, "Load and check the scenario, then exit");
+  if (add_options) add_options(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    exit_code_ = app.exit(e) == 0 ? 0 : 2;  // 0 after --help
+    return;
+  }
+  try {
+    scenario_ = load_scenario(scenario_file, overrides);
+    if (validate_only) {
+      std::printf("%s: valid\n", scenario_file.c_str());
+      return;  // not runnable, exit code 0
+    }
+    if (vendor.empty()) {
+      vendor_ = bus::default_vendor();
+    } else if (auto v = bus::parse_vendor(vendor)) {
+      vendor_ = *v;
+    } else {
+      throw ServiceError("--vendor: '" + vendor + "' is not fastdds or cyclonedds");
+    }
+    if (mode == "lockstep") {
+      mode_ = bus::TimingMode::kLockstep;
+    } else if (mode == "realtime") {
+      mode_ = bus::TimingMode::kRealTime;
+    } else {
+      throw ServiceError("--mode: '" + mode + "' is not lockstep or realtime");
+    }
+    out_dir_ = out;
+    std::filesystem::create_directories(out_dir_);
+    events_ = std::make_unique<EventCounters>(name());
+    participant_ = bus::make_participant(vendor_, {domain_id_, name()},
+                                         [this](const bus::Event& e) { events_->on_event(e); });
+    status_writer_ = writer<msg::ServiceStatus>();
+    status_reader_ = reader<msg::ServiceStatus>();
+    runtime::install_stop_handlers();
+    spdlog::info("{} on {}, {} mode, scenario {}, domain {}", name(), bus::vendor_name(vendor_),
+                 mode, scenario_.name, domain_id_);
+    publish_status();
+    runnable_ = true;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    exit_code_ = 2;
+  }
+}
+
+Service::~Service() = default;
+
+bus::QosProfile Service::qos(bus::TopicId topic) const {
+  const LoopRates& r = scenario_.rates;
+  return bus::qos_for(topic, mode_, {r.plant_hz, r.attitude_hz, r.position_hz, r.perception_hz});
+}
+
+void Service::wait_for(const std::function<bool()>& matched, const std::string& what) {
+  const std::int64_t deadline =
+      runtime::monotonic_ns() + static_cast<std::int64_t>(input_timeout_s_ * 1e9);
+  while (!matched()) {
+    if (runtime::stop_requested()) throw ServiceError("stopped while waiting for " + what);
+    if (runtime::monotonic_ns() > deadline) {
+      throw ServiceError("timed out after " + std::to_string(input_timeout_s_) +
+                         " s waiting for " + what);
+    }
+    heartbeat(0);
+    runtime::sleep_until_ns(runtime::monotonic_ns() + 5'000'000);
+  }
+}
+
+void Service::mark_ready() {
+  set_state(ServiceState::kReady);
+  std::filesystem::create_directories(out_dir_ / "ready");
+  std::ofstream(out_dir_ / "ready" / name()) << getpid() << '\n';
+  spdlog::info("ready");
+}
+
+void Service::set_state(ServiceState s) {
+  state_ = s;
+  publish_status();
+}
+
+void Service::heartbeat(std::uint64_t last_sim_step) {
+  last_step_ = last_sim_step;
+  if (runtime::monotonic_ns() - last_heartbeat_ns_ >= 1'000'000'000) publish_status();
+}
+
+void Service::publish_status() {
+  msg::ServiceStatus st;
+  st.vehicle_id = vehicle_id_;
+  st.service = static_cast<std::uint8_t>(id_);
+  st.state = static_cast<std::uint8_t>(state_);
+  st.timing_mode = static_cast<std::uint8_t>(mode_);
+  st.vendor = static_cast<std::uint8_t>(vendor_);
+  st.heartbeat = heartbeat_++;
+  st.last_sim_step = last_step_;
+  st.wall_time_ns = runtime::monotonic_ns();
+  last_heartbeat_ns_ = st.wall_time_ns;
+  status_writer_->write(st);
+}
+
+bool Service::plant_finished() {
+  msg::ServiceStatus st;
+  while (status_reader_->take(st)) {
+    if (st.service == static_cast<std::uint8_t>(ServiceId::kPlantSim) &&
+        (st.state == static_cast<std::uint8_t>(ServiceState::kFinished) ||
+         st.state == static_cast<std::uint8_t>(ServiceState::kFailed))) {
+      plant_finished_ = true;
+    }
+  }
+  return plant_finished_;
+}
+
+void Service::linger() {
+  const std::int64_t deadline =
+      runtime::monotonic_ns() + static_cast<std::int64_t>(input_timeout_s_ * 1e9);
+  while (!runtime::stop_requested() && !plant_finished() && runtime::monotonic_ns() < deadline) {
+    heartbeat(last_step_);
+    runtime::sleep_until_ns(runtime::monotonic_ns() + 10'000'000);
+  }
+}
+
+void Service::write_stats(nlohmann::json stats) const {
+  stats["service"] = name();
+  stats["vendor"] = bus::vendor_name(vendor_);
+  stats["mode"] = lockstep() ? "lockstep" : "realtime";
+  stats["dds_events"] = events_->to_json();
+  std::ofstream(out_dir_ / (std::string(name()) + ".json")) << stats.dump(2) << '\n';
+}
+
+}  // namespace blf::svc

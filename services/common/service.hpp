@@ -1,0 +1,171 @@
+#pragma once
+// What every service has in common: command line, scenario, logger, DDS participant, status
+// publication, middleware event counting, readiness, and the lockstep "wait for the sample of
+// step k" helpers. A service's main.cpp wires its stage to its topics and nothing more.
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bus/bus.hpp"
+#include "runtime/clock.hpp"
+#include "runtime/signals.hpp"
+#include "scenario/scenario.hpp"
+
+namespace blf::svc {
+
+enum class ServiceId : std::uint8_t {
+  kPlantSim = 0,
+  kPerception = 1,
+  kPositionControl = 2,
+  kAttitudeControl = 3,
+  kMixer = 4,
+  kRecorder = 5,
+};
+const char* service_name(ServiceId id);
+
+enum class ServiceState : std::uint8_t {
+  kStarting = 0,
+  kReady = 1,
+  kRunning = 2,
+  kFinished = 3,
+  kFailed = 4,
+};
+
+// Thrown when a lockstep input does not arrive in time, or the run must end.
+class ServiceError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Counts middleware events per (kind, topic) and logs them at most once per second each.
+class EventCounters {
+ public:
+  explicit EventCounters(std::string service) : service_(std::move(service)) {}
+  void on_event(const bus::Event& e);
+  nlohmann::json to_json() const;
+  long count(bus::EventKind kind) const;
+
+ private:
+  std::string service_;
+  mutable std::mutex mu_;
+  struct Entry {
+    long count = 0;
+    std::int64_t last_log_ns = 0;
+    long unlogged = 0;
+  };
+  std::map<std::pair<int, std::string>, Entry> entries_;
+};
+
+class Service {
+ public:
+  // Parses the command line (add_options adds service-specific ones), loads the scenario and
+  // creates the participant. On bad input it logs why and sets exit_code() to 2.
+  Service(ServiceId id, int argc, char** argv,
+          const std::function<void(CLI::App&)>& add_options = {});
+  ~Service();
+
+  // False after --help or bad input; main then returns exit_code() (0 or 2).
+  bool ok() const { return runnable_; }
+  int exit_code() const { return exit_code_; }
+  ServiceId id() const { return id_; }
+  const char* name() const { return service_name(id_); }
+  const Scenario& scenario() const { return scenario_; }
+  bus::TimingMode mode() const { return mode_; }
+  bool lockstep() const { return mode_ == bus::TimingMode::kLockstep; }
+  bus::Vendor vendor() const { return vendor_; }
+  std::uint32_t vehicle_id() const { return vehicle_id_; }
+  const std::filesystem::path& out_dir() const { return out_dir_; }
+  double input_timeout_s() const { return input_timeout_s_; }
+  bus::Participant& participant() { return *participant_; }
+  bus::QosProfile qos(bus::TopicId topic) const;
+  EventCounters& events() { return *events_; }
+
+  template <class T>
+  std::unique_ptr<bus::Writer<T>> writer() {
+    return std::make_unique<bus::Writer<T>>(*participant_, qos(bus::TopicOf<T>::id));
+  }
+  template <class T>
+  std::unique_ptr<bus::Reader<T>> reader() {
+    return std::make_unique<bus::Reader<T>>(*participant_, qos(bus::TopicOf<T>::id));
+  }
+
+  // Waits until `matched()` is true, polling; throws ServiceError naming `what` on timeout.
+  void wait_for(const std::function<bool()>& matched, const std::string& what);
+  // Publishes READY and creates <out>/ready/<name>, which the launcher waits for.
+  void mark_ready();
+  void set_state(ServiceState s);
+  // Call often from the main loop: publishes a heartbeat at 1 Hz with the last step handled.
+  void heartbeat(std::uint64_t last_sim_step);
+  // Writes <out>/<name>.json: `stats` plus the event counters.
+  void write_stats(nlohmann::json stats) const;
+  // True once plant_sim has published FINISHED or FAILED (the run is over).
+  bool plant_finished();
+  // After a service's last lockstep step: stays (serving retransmissions of its last samples)
+  // until the plant has finished, a stop is requested, or the input timeout passes.
+  void linger();
+
+ private:
+  void publish_status();
+
+  ServiceId id_;
+  bool runnable_ = false;
+  int exit_code_ = 0;
+  Scenario scenario_;
+  bus::TimingMode mode_ = bus::TimingMode::kLockstep;
+  bus::Vendor vendor_ = bus::Vendor::kFastDds;
+  std::uint32_t vehicle_id_ = 0;
+  int domain_id_ = 0;
+  double input_timeout_s_ = 20.0;
+  std::filesystem::path out_dir_;
+  std::unique_ptr<EventCounters> events_;
+  std::unique_ptr<bus::Participant> participant_;
+  std::unique_ptr<bus::Writer<msg::ServiceStatus>> status_writer_;
+  std::unique_ptr<bus::Reader<msg::ServiceStatus>> status_reader_;
+  bool plant_finished_ = false;
+  ServiceState state_ = ServiceState::kStarting;
+  std::uint64_t heartbeat_ = 0;
+  std::uint64_t last_step_ = 0;
+  std::int64_t last_heartbeat_ns_ = 0;
+};
+
+// Lockstep: takes samples from `r` until the one stamped `step` (older ones are dropped).
+// Throws ServiceError if it does not arrive within the input timeout, or if a newer step
+// arrives first (a lost sample). Returns false if the service is asked to stop.
+template <class T>
+bool take_step(Service& svc, bus::Reader<T>& r, std::uint64_t step, T& out,
+               const char* what) {
+  const std::int64_t deadline =
+      runtime::monotonic_ns() + static_cast<std::int64_t>(svc.input_timeout_s() * 1e9);
+  T m;
+  while (!runtime::stop_requested() && !svc.plant_finished()) {
+    while (r.take(m)) {
+      if (m.stamp.sim_step == step) {
+        out = m;
+        return true;
+      }
+      if (m.stamp.sim_step > step) {
+        throw ServiceError(std::string(what) + ": expected step " + std::to_string(step) +
+                           ", got " + std::to_string(m.stamp.sim_step) + " (sample lost)");
+      }
+    }
+    if (runtime::monotonic_ns() > deadline) {
+      throw ServiceError(std::string("no ") + what + " for step " + std::to_string(step) +
+                         " within " + std::to_string(svc.input_timeout_s()) + " s");
+    }
+    r.wait(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+}  // namespace blf::svc
