@@ -169,8 +169,14 @@ class Launcher:
         if self.interrupted:
             return 130
         missing = [n for n in SERVICES if not (self.out / "ready" / n).exists()]
-        self.say(f"timed out after {self.a.ready_timeout:g} s waiting for: {', '.join(missing)} "
-                 f"(not ready)")
+        absent = [n for n in missing if n not in self.procs]
+        waiting = [n for n in missing if n in self.procs]
+        parts = []
+        if absent:
+            parts.append(f"{', '.join(absent)} (not running)")
+        if waiting:
+            parts.append(f"{', '.join(waiting)} (started, not ready)")
+        self.say(f"timed out after {self.a.ready_timeout:g} s waiting for: {'; '.join(parts)}")
         return 3
 
     def progress(self):

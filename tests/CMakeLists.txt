@@ -34,7 +34,7 @@ gtest_discover_tests(integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1
 # deploy/dds pin all traffic to 127.0.0.1.
 add_executable(bus_guard_probe integration/bus_guard_probe.cpp)
 target_link_libraries(bus_guard_probe PRIVATE blf_bus blf_warnings)
-add_executable(bus_tests integration/bus_test.cpp)
+add_executable(bus_tests integration/bus_test.cpp integration/bus_guard_test.cpp)
 target_link_libraries(bus_tests PRIVATE blf_bus GTest::gtest_main blf_warnings)
 target_compile_definitions(bus_tests PRIVATE
   BLF_GUARD_PROBE_BIN="$<TARGET_FILE:bus_guard_probe>"
@@ -56,3 +56,25 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bus_tests_env.cmake
   "endif()\n")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
              ${CMAKE_CURRENT_BINARY_DIR}/bus_tests_env.cmake)
+
+# The distributed system through deploy/launch.sh: real processes, real DDS, loopback only.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+set(BLF_PY_TESTS
+  LockstepS1.test_fastdds LockstepS1.test_cyclonedds LockstepS1.test_mixed
+  LockstepS2.test_fastdds LockstepS2.test_cyclonedds LockstepS2.test_mixed
+  LockstepS3.test_fastdds LockstepS3.test_cyclonedds LockstepS3.test_mixed
+  LockstepS3.test_exit_before_preassigned_time
+  RealTime.test_s1_rates_and_latency
+  LauncherFailures.test_crash_mid_run_names_service_and_leaves_nothing
+  LauncherFailures.test_missing_service_times_out_naming_it
+  LauncherFailures.test_bad_scenario_is_a_clear_error
+  LauncherFailures.test_ctrl_c_stops_everything
+  ServiceGuards.test_refuses_without_the_fast_dds_profile)
+foreach(t ${BLF_PY_TESTS})
+  add_test(NAME distributed.${t}
+           COMMAND ${Python3_EXECUTABLE} -m unittest -v test_distributed.${t}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/integration)
+  set_tests_properties(distributed.${t} PROPERTIES
+    LABELS distributed TIMEOUT 400
+    ENVIRONMENT "BLF_BIN_DIR=${CMAKE_BINARY_DIR}/services")
+endforeach()

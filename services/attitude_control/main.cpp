@@ -1,6 +1,6 @@
 // attitude_control: AMFC (33) at the attitude rate. Lockstep: runs at each attitude step k on
-// VehicleState(k) and, at position steps, AttitudeSetpoint(k). Real-time: a periodic loop on
-// the latest of each (zero-order hold).
+// VehicleState(k) and, at position steps, AttitudeSetpoint(k). Real-time: runs on each
+// VehicleState of an attitude step, with the latest setpoint held (zero-order hold).
 #include "common/convert.hpp"
 #include "common/service.hpp"
 #include "runtime/loop_stats.hpp"
@@ -67,26 +67,31 @@ int main(int argc, char** argv) {
         s.heartbeat(step);
       }
     } else {
+      // Real-time: driven by the plant's clock. Each VehicleState of an attitude step triggers
+      // one update with the latest setpoint held, so sense-to-actuate is the chain's transport
+      // latency rather than a timer's phase (as PX4 runs attitude control on each new attitude).
       const auto period = static_cast<std::int64_t>(1e9 / sc.rates.attitude_hz);
-      std::int64_t next = runtime::monotonic_ns();
+      std::int64_t last_run = 0;
       while (!runtime::stop_requested() && !s.plant_finished()) {
-        runtime::sleep_until_ns(next);
-        const std::int64_t now = runtime::monotonic_ns();
-        stats.tick(now);
-        while (state_in->take(st)) have_state = true;
+        if (!state_in->wait(std::chrono::milliseconds(50))) continue;
         while (sp_in->take(sp_msg)) {
           sp = to_setpoint(sp_msg);
           have_sp = true;
         }
-        if (have_state && have_sp) {
+        while (state_in->take(st)) {
+          have_state = true;
+          if (st.stamp.sim_step % static_cast<std::uint64_t>(div.attitude) != 0 || !have_sp) continue;
+          const std::int64_t now = runtime::monotonic_ns();
+          stats.tick(now);
+          if (last_run > 0 && now - last_run > period + period / 2) stats.missed_deadline();
+          last_run = now;
           stats.input_age("VehicleState").add(now - st.stamp.state_wall_time_ns);
           stats.input_age("AttitudeSetpoint").add(now - sp_msg.stamp.state_wall_time_ns);
           compute_and_publish();
         }
         s.heartbeat(st.stamp.sim_step);
-        next += period;
-        if (runtime::monotonic_ns() > next) stats.missed_deadline();
       }
+      (void)have_state;
     }
     if (s.lockstep()) s.linger();
     s.set_state(svc::ServiceState::kFinished);

@@ -92,6 +92,8 @@ int main(int argc, char** argv) {
     vs.vehicle_id = s.vehicle_id();
     msg::ObstacleTruth ot;
     msg::RotorCommand cmd;
+    bool have_cmd = false;
+    long late_commands = 0;  // real-time steps flown on a held (older) command
     std::uint64_t truth_seq = 0;
     for (long long k = 0; k <= steps && !runtime::stop_requested(); ++k) {
       const auto step = static_cast<std::uint64_t>(k);
@@ -100,10 +102,6 @@ int main(int argc, char** argv) {
       if (!s.lockstep()) {
         runtime::sleep_until_ns(next);
         stats.tick(runtime::monotonic_ns());
-        while (cmd_in->take(cmd)) {  // zero-order hold of the latest command
-          chain_latency.add(runtime::monotonic_ns() - cmd.stamp.state_wall_time_ns);
-          plant.apply(svc::vec4(cmd.rotor_speed_rad_s));
-        }
       }
       const std::vector<ObstacleSample> truth = plant.obstacle_truth(t);
       const std::int64_t now = runtime::monotonic_ns();
@@ -127,6 +125,23 @@ int main(int argc, char** argv) {
       if (s.lockstep() && !last && k % div.attitude == 0) {
         if (!svc::take_step(s, *cmd_in, step, cmd, "RotorCommand")) break;
         plant.apply(svc::vec4(cmd.rotor_speed_rad_s));
+      } else if (!s.lockstep() && !last) {
+        // Real-time: commands are taken as they arrive (latency measured on arrival) until the
+        // one for this step is in or 90 % of the period has passed; the newest is applied to
+        // this step, else the previous one is held (zero-order hold).
+        const std::int64_t actuation_deadline = next + period * 9 / 10;
+        bool current = false;
+        for (std::int64_t t_now = runtime::monotonic_ns(); !current && t_now < actuation_deadline;
+             t_now = runtime::monotonic_ns()) {
+          if (!cmd_in->wait(std::chrono::nanoseconds(actuation_deadline - t_now))) continue;
+          while (cmd_in->take(cmd)) {
+            chain_latency.add(runtime::monotonic_ns() - cmd.stamp.state_wall_time_ns);
+            have_cmd = true;
+            current = cmd.stamp.sim_step == step;
+          }
+        }
+        if (!current) ++late_commands;
+        if (have_cmd) plant.apply(svc::vec4(cmd.rotor_speed_rad_s));
       }
       const bool ok = metrics.observe(t, x, plant.rotor_speed(), obstacle_truth_for_metrics(sc, truth, t));
       if (k % sc.output.trajectory_decimation == 0) {
@@ -149,7 +164,10 @@ int main(int argc, char** argv) {
     s.set_state(runtime::stop_requested() ? svc::ServiceState::kFailed : svc::ServiceState::kFinished);
     nlohmann::json j = metrics_to_json(sc, m, wall, s.lockstep() ? "lockstep" : "realtime");
     j["vendor"] = bus::vendor_name(s.vendor());
-    if (!s.lockstep()) j["state_to_rotor_command_latency_ms"] = chain_latency.summary_ms();
+    if (!s.lockstep()) {
+      j["state_to_rotor_command_latency_ms"] = chain_latency.summary_ms();
+      j["steps_on_held_command"] = late_commands;
+    }
     std::ofstream(s.out_dir() / "plant_metrics.json") << j.dump(2) << '\n';
     s.write_stats({{"loop", stats.to_json()}, {"state_to_rotor_command_latency_ms", chain_latency.summary_ms()}});
     print_summary(m, wall);

@@ -1,13 +1,9 @@
 // Integration tests of the bus seam over real DDS on loopback, for every (writer vendor, reader
-// vendor) pair, plus the Fast DDS guard against a profile that did not take effect.
+// vendor) pair. The Fast DDS guard has its own file (bus_guard_test.cpp), same executable.
 // Run through ctest (tests/CMakeLists.txt sets the loopback configurations in the environment).
 // Domain 42. Other processes may share the domain, so every test keys its samples with an id of
 // its own, filters on it, and waits for matching with >= 1; waits always have a deadline.
 #include <gtest/gtest.h>
-#include <poll.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -17,7 +13,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <memory>
@@ -31,8 +26,6 @@
 
 #include "bus/bus.hpp"
 #include "bus/qos.hpp"
-
-extern char** environ;
 
 namespace blf::bus {
 // Readable parameter names in test listings.
@@ -106,16 +99,17 @@ std::unique_ptr<bus::Participant> participant(Vendor v, const char* name, Record
 }
 
 // One writer-side and one reader-side participant per vendor for the whole run; each test makes
-// its own endpoints. Fast DDS 2.9 never reuses a participant id within a process, and a
-// participant whose id is beyond maxInitialPeersRange (16) is never found through the initial
-// peers, so a fresh pair per test would stop matching after eight Fast DDS pairs.
+// its own endpoints. Fast DDS 2.9 never reuses a participant id (hence its ports) within a
+// process, and two participants whose ids are both beyond maxInitialPeersRange (16) never find
+// each other, so a fresh pair per test stops matching after eight Fast DDS pairs.
+struct Side {
+  Recorder rec;
+  std::unique_ptr<bus::Participant> p;
+  bool tried = false;
+};
+
 class Participants : public ::testing::Environment {
  public:
-  struct Side {
-    Recorder rec;
-    std::unique_ptr<bus::Participant> p;
-    bool tried = false;
-  };
   static Side& get(Vendor v, bool reader) {
     Side& s = sides_[static_cast<int>(v)][reader ? 1 : 0];
     if (!s.tried) {
@@ -154,27 +148,20 @@ bool take_where(bus::Reader<T>& r, P&& pred, T& out, Clock::duration timeout = 5
   }
 }
 
-// Distinct values, including the awkward ones, so a swapped or truncated field shows up.
+// Distinct values, including the awkward ones (-0, denormal, max, a NaN with a payload), so a
+// swapped, truncated or converted field shows up.
 class Filler {
  public:
-  double next() {
-    const int k = n_++;
-    switch (k) {
-      case 1:
-        return -0.0;
-      case 4:
-        return std::numeric_limits<double>::denorm_min();
-      case 7:
-        return std::numeric_limits<double>::max();
-      case 9:
-        return std::bit_cast<double>(std::uint64_t{0x7ff8'0000'dead'beefULL});  // NaN
-      default:
-        return std::ldexp(1.0 + k / 97.0, k % 13 - 6) * (k % 2 ? -1.0 : 1.0);
-    }
-  }
   template <std::size_t N>
   void fill(std::array<double, N>& a) {
-    for (auto& x : a) x = next();
+    static const double odd[] = {-0.0, std::numeric_limits<double>::denorm_min(),
+                                 std::numeric_limits<double>::max(),
+                                 std::bit_cast<double>(std::uint64_t{0x7ff8'0000'dead'beefULL})};
+    for (auto& x : a) {
+      const double sign = n_ % 2 ? -1.0 : 1.0;
+      x = n_ % 5 == 1 && n_ / 5 < 4 ? odd[n_ / 5] : sign * std::ldexp(1.0 + n_ / 97.0, n_ % 13 - 6);
+      ++n_;
+    }
   }
 
  private:
@@ -296,23 +283,45 @@ TEST_P(BusPairTest, IncompatibleReliabilityIsReported) {
   const std::string topic = bus::topic_name(bus::TopicId::kControllerDiagnostics);
   bus::Writer<msg::ControllerDiagnostics> w(*wp_, best_effort);
   bus::Reader<msg::ControllerDiagnostics> r(*rp_, reliable);
-  const bool fast_w = writer_vendor() == Vendor::kFastDds;
-  const bool fast_r = reader_vendor() == Vendor::kFastDds;
-  // On the Fast DDS side(s); between two Cyclone participants, on either side.
+  // Every side reports it: the writer as offered, the reader as requested.
   auto reported = [&] {
-    const auto ew = wrec_->find(EventKind::kIncompatibleQos, topic);
-    const auto er = rrec_->find(EventKind::kIncompatibleQos, topic);
-    if (fast_w || fast_r) return (!fast_w || ew) && (!fast_r || er);
-    return ew || er;
+    return wrec_->find(EventKind::kIncompatibleQos, topic) &&
+           rrec_->find(EventKind::kIncompatibleQos, topic);
   };
-  ASSERT_TRUE(eventually(reported, kMatchTimeout));
-  for (const Recorder* rec : {fast_w ? wrec_ : nullptr, fast_r ? rrec_ : nullptr}) {
-    if (rec == nullptr) continue;
+  EXPECT_TRUE(eventually(reported, kMatchTimeout));
+  for (const Recorder* rec : {wrec_, rrec_}) {
     const auto e = rec->find(EventKind::kIncompatibleQos, topic);
+    ASSERT_TRUE(e) << (rec == wrec_ ? "writer side" : "reader side");
     EXPECT_NE(e->detail.find("RELIABILITY"), std::string::npos) << e->detail;
     EXPECT_GE(e->total, 1);
   }
   EXPECT_EQ(r.matched_writers(), 0);
+}
+
+// A writer that falls silent misses its offered deadline and its reader the requested one; the
+// reader sees the writer alive (AUTOMATIC liveliness with a finite lease). Every side reports.
+TEST_P(BusPairTest, DeadlineMissAndLivelinessAreReported) {
+  QosProfile q;
+  q.deadline = 20ms;
+  q.liveliness_lease = 1s;
+  const std::string topic = bus::topic_name(bus::TopicId::kRotorCommand);
+  bus::Writer<msg::RotorCommand> w(*wp_, q);
+  bus::Reader<msg::RotorCommand> r(*rp_, q);
+  ASSERT_TRUE(matched(w, r));
+  msg::RotorCommand c;
+  c.vehicle_id = unique_id();
+  w.write(c);  // then silence
+  auto all_seen = [&] {
+    return wrec_->find(EventKind::kOfferedDeadlineMissed, topic) &&
+           rrec_->find(EventKind::kDeadlineMissed, topic) &&
+           rrec_->find(EventKind::kLivelinessChanged, topic);
+  };
+  EXPECT_TRUE(eventually(all_seen, 2s));
+  EXPECT_TRUE(wrec_->find(EventKind::kOfferedDeadlineMissed, topic)) << "writer side";
+  EXPECT_TRUE(rrec_->find(EventKind::kDeadlineMissed, topic)) << "reader side";
+  const auto alive = rrec_->find(EventKind::kLivelinessChanged, topic);
+  ASSERT_TRUE(alive) << "reader side";
+  EXPECT_NE(alive->detail.find("alive 1"), std::string::npos) << alive->detail;
 }
 
 // Informational: one-hop latency of VehicleState with the lockstep QoS, one sample in flight.
@@ -374,130 +383,5 @@ TEST_P(BusReaderTest, WaitTimesOutWithoutData) {
 INSTANTIATE_TEST_SUITE_P(Vendors, BusReaderTest,
                          ::testing::Values(Vendor::kFastDds, Vendor::kCycloneDds),
                          [](const auto& i) { return std::string(bus::vendor_name(i.param)); });
-
-// ---- The Fast DDS guard, each case in a fresh bus_guard_probe process. ----
-
-struct ProbeResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-// Runs the probe with the current environment, minus FASTRTPS_DEFAULT_PROFILES_FILE, plus
-// `profiles` as that variable if given.
-ProbeResult run_probe(std::optional<std::string> profiles, bool isolate) {
-  std::vector<std::string> env;
-  for (char** e = environ; *e != nullptr; ++e)
-    if (std::string_view(*e).rfind("FASTRTPS_DEFAULT_PROFILES_FILE=", 0) != 0) env.emplace_back(*e);
-  if (profiles) env.push_back("FASTRTPS_DEFAULT_PROFILES_FILE=" + *profiles);
-  std::vector<char*> envp, argv;
-  for (auto& s : env) envp.push_back(s.data());
-  envp.push_back(nullptr);
-  std::string bin = BLF_GUARD_PROBE_BIN, flag = "--isolate";
-  argv.push_back(bin.data());
-  if (isolate) argv.push_back(flag.data());
-  argv.push_back(nullptr);
-
-  int fds[2];
-  if (pipe(fds) != 0) return {};
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_adddup2(&fa, fds[1], 1);
-  posix_spawn_file_actions_adddup2(&fa, fds[1], 2);
-  posix_spawn_file_actions_addclose(&fa, fds[0]);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), envp.data());
-  posix_spawn_file_actions_destroy(&fa);
-  close(fds[1]);
-  ProbeResult res;
-  if (rc != 0) {
-    close(fds[0]);
-    res.output = "posix_spawn failed";
-    return res;
-  }
-  const auto end = Clock::now() + 20s;
-  char buf[4096];
-  for (;;) {
-    pollfd p{fds[0], POLLIN, 0};
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now());
-    if (left.count() <= 0) {
-      kill(pid, SIGKILL);  // our own child, by PID
-      res.output += "\n[probe timed out]";
-      break;
-    }
-    if (poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
-    const ssize_t n = read(fds[0], buf, sizeof buf);
-    if (n <= 0) break;
-    res.output.append(buf, static_cast<std::size_t>(n));
-  }
-  close(fds[0]);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  res.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return res;
-}
-
-std::string write_temp(const std::string& name, const std::string& text) {
-  const std::string path = ::testing::TempDir() + name + "_" + std::to_string(getpid()) + ".xml";
-  std::ofstream(path) << text;
-  return path;
-}
-
-constexpr const char* kRefused = "BusError: Fast DDS";
-
-TEST(FastDdsGuard, StartsWithTheLoopbackProfile) {
-  const auto r = run_probe(BLF_FASTDDS_PROFILE, /*isolate=*/false);
-  EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("started"), std::string::npos) << r.output;
-}
-
-TEST(FastDdsGuard, RefusesWhenTheVariableIsUnset) {
-  const auto r = run_probe(std::nullopt, true);
-  ASSERT_EQ(r.exit_code, 3) << r.output;
-  EXPECT_NE(r.output.find(kRefused), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("FASTRTPS_DEFAULT_PROFILES_FILE is not set"), std::string::npos)
-      << r.output;
-}
-
-TEST(FastDdsGuard, RefusesWhenTheFileIsMissing) {
-  const auto r = run_probe("/nonexistent/fastdds_loopback.xml", true);
-  ASSERT_EQ(r.exit_code, 3) << r.output;
-  EXPECT_NE(r.output.find("does not name an existing file"), std::string::npos) << r.output;
-}
-
-// A profile that parses but leaves the builtin transports on. Its locators are pinned to
-// 127.0.0.1 and the probe is isolated, so even a broken guard would keep to this machine.
-TEST(FastDdsGuard, RefusesAProfileWithBuiltinTransports) {
-  const std::string lo = "<locator><udpv4><address>127.0.0.1</address></udpv4></locator>";
-  const auto path =
-      write_temp("builtin_on",
-                 "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-                 "<dds xmlns=\"http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles\"><profiles>"
-                 "<participant profile_name=\"builtin_on\" is_default_profile=\"true\"><rtps>"
-                 "<useBuiltinTransports>true</useBuiltinTransports><builtin>"
-                 "<metatrafficUnicastLocatorList>" +
-                     lo +
-                     "</metatrafficUnicastLocatorList>"
-                     "<initialPeersList>" +
-                     lo +
-                     "</initialPeersList></builtin>"
-                     "<defaultUnicastLocatorList>" +
-                     lo +
-                     "</defaultUnicastLocatorList>"
-                     "</rtps></participant></profiles></dds>\n");
-  const auto r = run_probe(path, true);
-  std::remove(path.c_str());
-  ASSERT_EQ(r.exit_code, 3) << r.output;
-  EXPECT_NE(r.output.find("refuses to start"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("builtin transports"), std::string::npos) << r.output;
-}
-
-// A misspelled (unparsable) file: Fast DDS logs an error and keeps its defaults.
-TEST(FastDdsGuard, RefusesAnUnparsableProfile) {
-  const auto path = write_temp("broken", "<dds><profiles><participant is_default_profile=\"true\"");
-  const auto r = run_probe(path, true);
-  std::remove(path.c_str());
-  ASSERT_EQ(r.exit_code, 3) << r.output;
-  EXPECT_NE(r.output.find("builtin transports"), std::string::npos) << r.output;
-}
 
 }  // namespace

@@ -14,7 +14,6 @@
 #include <cctype>
 #include <cstdlib>
 #include <fstream>
-#include <iterator>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -43,8 +42,8 @@ QosPtr make_qos(const QosProfile& p, bool writer) {
   QosPtr q(dds_create_qos());
   const int depth = std::max(1, p.history_depth);
   if (p.reliable) {
-    // A reliable writer blocks at most this long when its history is full of unacknowledged
-    // samples, then dds_write fails (reported as BusError).
+    // A reliable writer blocks at most this long when its unacknowledged data exceeds Cyclone's
+    // writer-history watermark, then dds_write fails (thrown as BusError).
     dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
   } else {
     dds_qset_reliability(q.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
@@ -52,8 +51,8 @@ QosPtr make_qos(const QosProfile& p, bool writer) {
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, depth);
   if (p.transient_local) {
     dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
-    // Without this, Cyclone keeps only 1 sample per instance for late joiners (NOTES §3);
-    // keep as many as the writer history.
+    // Without this Cyclone keeps 1 sample per instance for late joiners (NOTES §3; checked: a
+    // depth-5 late joiner got 1 sample without it, the last 5 with it). Keep the history depth.
     if (writer) {
       dds_qset_durability_service(q.get(), 0, DDS_HISTORY_KEEP_LAST, depth, DDS_LENGTH_UNLIMITED,
                                   DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
@@ -296,7 +295,8 @@ class CycParticipant final : public Participant {
     pp_ = dds_create_participant(static_cast<dds_domainid_t>(o.domain_id), q.get(), nullptr);
     if (pp_ < 0) {
       throw BusError(std::string("cyclonedds: cannot create participant (CYCLONEDDS_URI='") +
-                     std::getenv("CYCLONEDDS_URI") + "'): " + dds_strretcode(pp_));
+                     std::getenv("CYCLONEDDS_URI") + "'): " + dds_strretcode(pp_) +
+                     " (Cyclone rejects an unknown element or interface; its reason is on stderr)");
     }
   }
   CycParticipant(const CycParticipant&) = delete;

@@ -1,0 +1,222 @@
+"""The distributed system, as users run it: deploy/launch.sh starting the five services as real
+processes on real DDS (loopback only), in lockstep and real-time mode, with both vendors and a
+mixed deployment; and the launcher's failure paths."""
+import csv
+import json
+import os
+import pathlib
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BIN = pathlib.Path(os.environ.get("BLF_BIN_DIR", ROOT / "build" / "services"))
+SCENARIOS = ROOT / "deploy" / "scenarios"
+# Each test class uses its own DDS domain so that leftovers of one cannot reach another.
+DOMAIN_BASE = int(os.environ.get("BLF_TEST_DOMAIN_BASE", "60"))
+MIXED = ["--vendor", "fastdds", "--vendor-of", "plant_sim=cyclonedds",
+         "--vendor-of", "perception=cyclonedds"]
+DEPLOYMENTS = {"fastdds": ["--vendor", "fastdds"], "cyclonedds": ["--vendor", "cyclonedds"],
+               "mixed": MIXED}
+
+
+def launch(scenario, out, domain, *extra, timeout=300):
+    cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"), str(scenario), "--out", str(out),
+           "--domain", str(domain), "--bin-dir", str(BIN), "--quiet", *extra]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    return r.returncode, r.stdout + r.stderr
+
+
+def pids_started(output):
+    return [int(p) for p in re.findall(r"\(pid (\d+),", output)]
+
+
+def alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # A zombie of ours would still answer; read its state.
+    try:
+        return pathlib.Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except OSError:
+        return False
+
+
+def read_csv(path, columns):
+    with open(path) as f:
+        return [[row[c] for c in columns] for row in csv.DictReader(f)]
+
+
+def inprocess(scenario, out):
+    subprocess.run([str(BIN / "blf_inprocess"), str(scenario), "--out", str(out)],
+                   check=True, capture_output=True)
+    return out / "trajectory.csv"
+
+
+class LockstepScenario:
+    """Flies one paper scenario on each deployment; mixed into a TestCase per scenario."""
+    scenario = None
+    domain = None
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="blf_lockstep_")
+        cls.ref = inprocess(SCENARIOS / cls.scenario, pathlib.Path(cls.tmp.name) / "inprocess")
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def fly(self, deployment):
+        out = pathlib.Path(self.tmp.name) / deployment
+        rc, log = launch(SCENARIOS / self.scenario, out, self.domain, *DEPLOYMENTS[deployment])
+        self.assertEqual(rc, 0, log)
+        for pid in pids_started(log):
+            self.assertFalse(alive(pid), f"pid {pid} left running\n{log}")
+        m = json.loads((out / "metrics.json").read_text())
+        self.assertEqual(m["mode"], "lockstep")
+        self.assertFalse(m["diverged"], m["diverged_reason"])
+        self.assertEqual(m["safety_violations"], 0)
+        self.assertIsNotNone(m["time_to_goal_s"])
+        for o in m["obstacles"]:
+            self.assertGreater(o["min_margin_m"], 0.0, o)
+        # Bitwise: the same 17-digit text in every column the plant writes, at every row.
+        with open(out / "trajectory.csv") as f:
+            plant_cols = next(csv.reader(f))
+        ref = read_csv(self.ref, plant_cols)
+        got = read_csv(out / "trajectory.csv", plant_cols)
+        self.assertEqual(len(got), len(ref))
+        mismatches = sum(1 for a, b in zip(got, ref) if a != b)
+        self.assertEqual(mismatches, 0, f"{mismatches} rows differ from the in-process run")
+        return m
+
+    def test_fastdds(self):
+        self.fly("fastdds")
+
+    def test_cyclonedds(self):
+        self.fly("cyclonedds")
+
+    def test_mixed(self):
+        self.fly("mixed")
+
+
+class LockstepS1(LockstepScenario, unittest.TestCase):
+    scenario, domain = "s1_stationary.yaml", DOMAIN_BASE + 1
+
+
+class LockstepS2(LockstepScenario, unittest.TestCase):
+    scenario, domain = "s2_moving.yaml", DOMAIN_BASE + 2
+
+
+class LockstepS3(LockstepScenario, unittest.TestCase):
+    scenario, domain = "s3_start_inside.yaml", DOMAIN_BASE + 3
+
+    def test_exit_before_preassigned_time(self):
+        m = self.fly("cyclonedds")
+        o3 = m["obstacles"][2]
+        self.assertTrue(o3["started_inside"])
+        self.assertLess(o3["exit_time_s"], 0.5)
+
+
+class RealTime(unittest.TestCase):
+    def test_s1_rates_and_latency(self):
+        with tempfile.TemporaryDirectory(prefix="blf_rt_") as tmp:
+            out = pathlib.Path(tmp)
+            rc, log = launch(SCENARIOS / "s1_stationary.yaml", out, DOMAIN_BASE + 4,
+                             "--mode", "realtime", "--vendor", "cyclonedds",
+                             "--set", "duration_s=3")
+            self.assertEqual(rc, 0, log)
+            m = json.loads((out / "metrics.json").read_text())
+            self.assertEqual(m["mode"], "realtime")
+            # Simulated time follows the wall clock: 3 s flown in 3 s (+- 5 %).
+            self.assertAlmostEqual(m["wall_time_s"], 3.0, delta=0.15)
+            # Periodic loops keep their mean period within 2 % of the target: two cores shared by
+            # five processes give jitter, but a loop that slips accumulates and shows here.
+            for svc, target in (("plant_sim", 1.0), ("position_control", 5.0),
+                                ("perception", 20.0), ("attitude_control", 1.0)):
+                loop = m["services"][svc]["loop"]
+                self.assertAlmostEqual(loop["period_ms"]["mean"], target, delta=0.02 * target, msg=svc)
+                self.assertGreater(loop["period_ms"]["count"], 0.9 * 3000 / target, svc)
+            lat = m["state_to_rotor_command_latency_ms"]
+            self.assertGreater(lat["count"], 2500)
+            self.assertGreater(lat["p50"], 0.0)
+            self.assertLess(lat["p50"], 1.0)  # three hops on loopback, well below a period
+            self.assertLessEqual(lat["p50"], lat["p99"])
+            self.assertIn("VehicleState", m["services"]["position_control"]["loop"]["input_age_ms"])
+
+
+class LauncherFailures(unittest.TestCase):
+    def test_crash_mid_run_names_service_and_leaves_nothing(self):
+        with tempfile.TemporaryDirectory(prefix="blf_crash_") as tmp:
+            rc, log = launch(SCENARIOS / "s1_stationary.yaml", tmp, DOMAIN_BASE + 5,
+                             "--vendor", "cyclonedds", "--kill", "position_control:1.0")
+            self.assertEqual(rc, 4, log)
+            self.assertIn("position_control", log)
+            self.assertRegex(log, r"position_control \(pid \d+\) died with code -9")
+            pids = pids_started(log)
+            self.assertEqual(len(pids), 5)
+            for pid in pids:
+                self.assertFalse(alive(pid), f"pid {pid} left running\n{log}")
+
+    def test_missing_service_times_out_naming_it(self):
+        with tempfile.TemporaryDirectory(prefix="blf_missing_") as tmp:
+            t0 = time.monotonic()
+            rc, log = launch(SCENARIOS / "s1_stationary.yaml", tmp, DOMAIN_BASE + 6,
+                             "--vendor", "cyclonedds", "--ready-timeout", "3",
+                             "--only", "plant_sim,perception,attitude_control,mixer")
+            self.assertEqual(rc, 3, log)
+            self.assertLess(time.monotonic() - t0, 20)
+            self.assertIn("waiting for: position_control (not running)", log)
+            for pid in pids_started(log):
+                self.assertFalse(alive(pid), f"pid {pid} left running\n{log}")
+
+    def test_bad_scenario_is_a_clear_error(self):
+        with tempfile.TemporaryDirectory(prefix="blf_bad_") as tmp:
+            rc, log = launch(SCENARIOS / "s1_stationary.yaml", tmp, DOMAIN_BASE + 7,
+                             "--set", "obstacles[1].safety_radius_m=-2")
+            self.assertEqual(rc, 2, log)
+            self.assertIn("s1_stationary.yaml: obstacles[1].safety_radius_m: must be > 0", log)
+            self.assertEqual(pids_started(log), [])
+
+    def test_ctrl_c_stops_everything(self):
+        with tempfile.TemporaryDirectory(prefix="blf_sigint_") as tmp:
+            cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"),
+                   str(SCENARIOS / "s1_stationary.yaml"), "--out", tmp, "--domain",
+                   str(DOMAIN_BASE + 8), "--bin-dir", str(BIN), "--quiet", "--vendor", "fastdds"]
+            p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            ready = pathlib.Path(tmp) / "ready" / "plant_sim"
+            deadline = time.monotonic() + 30
+            while not ready.exists() and time.monotonic() < deadline:
+                time.sleep(0.05)
+            time.sleep(0.5)
+            p.send_signal(signal.SIGINT)
+            out, _ = p.communicate(timeout=30)
+            self.assertEqual(p.returncode, 130, out)
+            self.assertIn("interrupted", out)
+            for pid in pids_started(out):
+                self.assertFalse(alive(pid), f"pid {pid} left running\n{out}")
+
+
+class ServiceGuards(unittest.TestCase):
+    def run_service(self, env_changes):
+        env = dict(os.environ)
+        env.update(env_changes)
+        with tempfile.TemporaryDirectory() as tmp:
+            return subprocess.run([str(BIN / "mixer"), "--scenario", str(SCENARIOS / "s1_stationary.yaml"),
+                                   "--vendor", "fastdds", "--out", tmp, "--domain", str(DOMAIN_BASE + 9)],
+                                  env=env, capture_output=True, text=True, timeout=30)
+
+    def test_refuses_without_the_fast_dds_profile(self):
+        r = self.run_service({"FASTRTPS_DEFAULT_PROFILES_FILE": "/nonexistent/profile.xml",
+                              "SKIP_DEFAULT_XML_FILE": "1"})
+        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+        self.assertIn("FASTRTPS_DEFAULT_PROFILES_FILE", r.stdout + r.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()
