@@ -256,6 +256,16 @@ class Launcher:
         if left:
             self.say(f"warning: /dev/shm leftovers from this run: {', '.join(left)}")
 
+    def print_summary(self):
+        """The plant's end-of-run summary (the metrics table), from its log."""
+        try:
+            lines = (self.out / "plant_sim.log").read_text(errors="replace").splitlines()
+        except OSError:
+            return
+        start = next((i for i, l in enumerate(lines) if l.startswith("simulated ")), None)
+        if start is not None:
+            print("\n".join(l for l in lines[start:] if not l.startswith("[")), flush=True)
+
     def merge_metrics(self, rc):
         merged = {}
         plant = self.out / "plant_metrics.json"
@@ -299,6 +309,7 @@ def main(argv):
             rc = 130
         launcher.stop_all()
         launcher.merge_metrics(rc)
+    launcher.print_summary()
     launcher.say(f"done, exit code {rc}; outputs in {a.out}")
     return rc
 

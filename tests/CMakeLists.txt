@@ -5,6 +5,7 @@ add_executable(unit_tests
   unit/scenario_test.cpp
   unit/model_test.cpp unit/mixer_test.cpp unit/attitude_test.cpp unit/control_misc_test.cpp
   unit/blf_identity_test.cpp
+  unit/estimation_test.cpp
 )
 target_link_libraries(unit_tests PRIVATE blf_sim blf_scenario GTest::gtest_main blf_warnings)
 target_compile_definitions(unit_tests PRIVATE
@@ -78,3 +79,14 @@ foreach(t ${BLF_PY_TESTS})
     LABELS distributed TIMEOUT 400
     ENVIRONMENT "BLF_BIN_DIR=${CMAKE_BINARY_DIR}/services")
 endforeach()
+
+# deploy/: the launcher documents every option; compose.yaml parses (no engine needed).
+add_test(NAME deploy.launch_help COMMAND ${CMAKE_COMMAND} -E env python3 ${PROJECT_SOURCE_DIR}/deploy/launch.py --help)
+set_tests_properties(deploy.launch_help PROPERTIES LABELS deploy
+  PASS_REGULAR_EXPRESSION "--vendor-of.*--mode.*--out|--out.*--mode.*--vendor-of")
+find_program(DOCKER_COMPOSE docker-compose)
+if(DOCKER_COMPOSE)
+  add_test(NAME deploy.compose_config
+           COMMAND ${DOCKER_COMPOSE} -f ${PROJECT_SOURCE_DIR}/deploy/compose.yaml config -q)
+  set_tests_properties(deploy.compose_config PROPERTIES LABELS deploy)
+endif()

@@ -13,7 +13,9 @@ std::optional<Vendor> parse_vendor(std::string_view name) {
   return std::nullopt;
 }
 
-const char* vendor_name(Vendor v) { return v == Vendor::kFastDds ? "fastdds" : "cyclonedds"; }
+const char* vendor_name(Vendor v) {
+  return v == Vendor::kFastDds ? "fastdds" : "cyclonedds";
+}
 
 Vendor default_vendor() {
   const char* env = std::getenv("BLF_DDS_VENDOR");
@@ -24,14 +26,22 @@ Vendor default_vendor() {
 
 const char* event_name(EventKind k) {
   switch (k) {
-    case EventKind::kDeadlineMissed: return "requested_deadline_missed";
-    case EventKind::kOfferedDeadlineMissed: return "offered_deadline_missed";
-    case EventKind::kIncompatibleQos: return "incompatible_qos";
-    case EventKind::kLivelinessChanged: return "liveliness_changed";
-    case EventKind::kLivelinessLost: return "liveliness_lost";
-    case EventKind::kSampleLost: return "sample_lost";
-    case EventKind::kSampleRejected: return "sample_rejected";
-    case EventKind::kMatched: return "matched";
+    case EventKind::kDeadlineMissed:
+      return "requested_deadline_missed";
+    case EventKind::kOfferedDeadlineMissed:
+      return "offered_deadline_missed";
+    case EventKind::kIncompatibleQos:
+      return "incompatible_qos";
+    case EventKind::kLivelinessChanged:
+      return "liveliness_changed";
+    case EventKind::kLivelinessLost:
+      return "liveliness_lost";
+    case EventKind::kSampleLost:
+      return "sample_lost";
+    case EventKind::kSampleRejected:
+      return "sample_rejected";
+    case EventKind::kMatched:
+      return "matched";
   }
   return "unknown";
 }

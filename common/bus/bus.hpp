@@ -39,7 +39,7 @@ enum class EventKind {
   kLivelinessLost,         // this writer failed its liveliness
   kSampleLost,
   kSampleRejected,
-  kMatched,                // an endpoint matched or unmatched (informational)
+  kMatched,  // an endpoint matched or unmatched (informational)
 };
 const char* event_name(EventKind k);
 
@@ -61,11 +61,11 @@ const char* topic_name(TopicId id);
 
 template <class T>
 struct TopicOf;
-#define BLF_TOPIC_OF(Type, Name)                                \
-  template <>                                                   \
-  struct TopicOf<msg::Type> {                                   \
-    static constexpr TopicId id = TopicId::k##Type;             \
-    static constexpr const char* name = Name;                   \
+#define BLF_TOPIC_OF(Type, Name)                    \
+  template <>                                       \
+  struct TopicOf<msg::Type> {                       \
+    static constexpr TopicId id = TopicId::k##Type; \
+    static constexpr const char* name = Name;       \
   };
 BLF_FOR_EACH_TOPIC(BLF_TOPIC_OF)
 #undef BLF_TOPIC_OF

@@ -33,10 +33,16 @@ QosProfile qos_for(TopicId topic, TimingMode mode, const TopicRates& r) {
     if (!lockstep) q.deadline = periods(hz, 3.0);
   };
   switch (topic) {
-    case TopicId::kVehicleState: stream(r.plant_hz); break;
-    case TopicId::kAttitudeSetpoint: stream(r.position_hz); break;
+    case TopicId::kVehicleState:
+      stream(r.plant_hz);
+      break;
+    case TopicId::kAttitudeSetpoint:
+      stream(r.position_hz);
+      break;
     case TopicId::kThrustTorque:
-    case TopicId::kRotorCommand: stream(r.attitude_hz); break;
+    case TopicId::kRotorCommand:
+      stream(r.attitude_hz);
+      break;
     case TopicId::kObstacleTruth:
     case TopicId::kObstacleTrack:
       // Keyed per obstacle: KEEP_LAST applies per instance. Reliable in both modes: a track

@@ -11,8 +11,8 @@ enum class TimingMode : unsigned char { kLockstep = 0, kRealTime = 1 };
 
 struct QosProfile {
   bool reliable = true;
-  int history_depth = 1;          // KEEP_LAST depth
-  bool transient_local = false;   // late joiners get the last `history_depth` samples
+  int history_depth = 1;         // KEEP_LAST depth
+  bool transient_local = false;  // late joiners get the last `history_depth` samples
   // Real-time mode only: the longest gap between samples a reader accepts before it reports a
   // missed deadline; also the writer's offered deadline. Unset in lockstep.
   std::optional<std::chrono::nanoseconds> deadline;

@@ -37,11 +37,12 @@ void CvKalmanTrack::update(double t, const Vec3& z) {
     return;
   }
   predict(t);
-  const Mat3 s = p_.topLeftCorner<3, 3>() + r_;                  // innovation covariance
+  const Mat3 s = p_.topLeftCorner<3, 3>() + r_;                          // innovation covariance
   const Eigen::Matrix<double, 6, 3> k = p_.leftCols<3>() * s.inverse();  // gain, H = [I 0]
   x_ += k * (z - x_.head<3>());
-  const Mat6 i_kh = Mat6::Identity() - k * (Eigen::Matrix<double, 3, 6>() << Mat3::Identity(),
-                                            Mat3::Zero()).finished();
+  const Mat6 i_kh =
+      Mat6::Identity() -
+      k * (Eigen::Matrix<double, 3, 6>() << Mat3::Identity(), Mat3::Zero()).finished();
   p_ = i_kh * p_ * i_kh.transpose() + k * r_ * k.transpose();  // Joseph form
 }
 

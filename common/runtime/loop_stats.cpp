@@ -11,12 +11,17 @@ nlohmann::json Samples::summary_ms() const {
   std::vector<std::int64_t> s = v_;
   std::sort(s.begin(), s.end());
   auto pct = [&](double p) {
-    return static_cast<double>(s[static_cast<std::size_t>(p * static_cast<double>(s.size() - 1))]) * 1e-6;
+    return static_cast<double>(s[static_cast<std::size_t>(p * static_cast<double>(s.size() - 1))]) *
+           1e-6;
   };
   const double mean =
-      std::accumulate(s.begin(), s.end(), 0.0, [](double a, std::int64_t b) { return a + static_cast<double>(b); }) /
+      std::accumulate(s.begin(), s.end(), 0.0,
+                      [](double a, std::int64_t b) { return a + static_cast<double>(b); }) /
       static_cast<double>(s.size()) * 1e-6;
-  return {{"count", s.size()}, {"mean", mean}, {"p50", pct(0.5)}, {"p99", pct(0.99)},
+  return {{"count", s.size()},
+          {"mean", mean},
+          {"p50", pct(0.5)},
+          {"p99", pct(0.99)},
           {"max", static_cast<double>(s.back()) * 1e-6}};
 }
 

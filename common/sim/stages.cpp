@@ -14,7 +14,8 @@ void PlantStage::step(double t, double h) {
 std::vector<ObstacleSample> PlantStage::obstacle_truth(double t) const {
   std::vector<ObstacleSample> out;
   out.reserve(s_.obstacles.size());
-  for (const auto& o : s_.obstacles) out.push_back({obstacle_position(o, t), obstacle_velocity(o, t)});
+  for (const auto& o : s_.obstacles)
+    out.push_back({obstacle_position(o, t), obstacle_velocity(o, t)});
   return out;
 }
 
@@ -29,8 +30,8 @@ PerceptionStage::PerceptionStage(const Scenario& s)
   }
 }
 
-const std::vector<TrackEstimate>& PerceptionStage::update(double t,
-                                                          const std::vector<ObstacleSample>& truth) {
+const std::vector<TrackEstimate>& PerceptionStage::update(
+    double t, const std::vector<ObstacleSample>& truth) {
   std::normal_distribution<double> n01(0.0, 1.0);
   for (std::size_t i = 0; i < truth.size(); ++i) {
     TrackEstimate& tr = tracks_[i];
@@ -80,8 +81,13 @@ const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x,
     }
     radii_[i] = r.radius_m;
     // Between track updates, each track is predicted forward with its velocity estimate.
-    inputs_[i] = {tr.position_m + tr.velocity_m_s * (t - tr.stamp_s), tr.velocity_m_s, r.radius_m,
-                  r.rate_m_s, oc.k2, oc.c, oc.exit_time_s};
+    inputs_[i] = {tr.position_m + tr.velocity_m_s * (t - tr.stamp_s),
+                  tr.velocity_m_s,
+                  r.radius_m,
+                  r.rate_m_s,
+                  oc.k2,
+                  oc.c,
+                  oc.exit_time_s};
   }
   const Vec3& x_d = waypoints_.update(x.position_m);
   const BlfTerms& terms = blf_.update(t, dt_, x.position_m, x.velocity_m_s, x_d, inputs_);

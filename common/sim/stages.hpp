@@ -17,7 +17,9 @@
 namespace blf {
 
 // Simulated time of plant step k: the one formula every process uses.
-inline double step_time(long long k, double plant_hz) { return static_cast<double>(k) / plant_hz; }
+inline double step_time(long long k, double plant_hz) {
+  return static_cast<double>(k) / plant_hz;
+}
 
 struct ObstacleSample {
   Vec3 position_m;

@@ -80,7 +80,8 @@ int main(int argc, char** argv) {
         }
         while (state_in->take(st)) {
           have_state = true;
-          if (st.stamp.sim_step % static_cast<std::uint64_t>(div.attitude) != 0 || !have_sp) continue;
+          if (st.stamp.sim_step % static_cast<std::uint64_t>(div.attitude) != 0 || !have_sp)
+            continue;
           const std::int64_t now = runtime::monotonic_ns();
           stats.tick(now);
           if (last_run > 0 && now - last_run > period + period / 2) stats.missed_deadline();

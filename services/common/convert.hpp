@@ -7,10 +7,18 @@
 
 namespace blf::svc {
 
-inline Vec3 vec3(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
-inline std::array<double, 3> arr3(const Vec3& v) { return {v[0], v[1], v[2]}; }
-inline Vec4 vec4(const std::array<double, 4>& a) { return {a[0], a[1], a[2], a[3]}; }
-inline std::array<double, 4> arr4(const Vec4& v) { return {v[0], v[1], v[2], v[3]}; }
+inline Vec3 vec3(const std::array<double, 3>& a) {
+  return {a[0], a[1], a[2]};
+}
+inline std::array<double, 3> arr3(const Vec3& v) {
+  return {v[0], v[1], v[2]};
+}
+inline Vec4 vec4(const std::array<double, 4>& a) {
+  return {a[0], a[1], a[2], a[3]};
+}
+inline std::array<double, 4> arr4(const Vec4& v) {
+  return {v[0], v[1], v[2], v[3]};
+}
 inline Mat3 mat3(const std::array<double, 9>& a) {
   Mat3 m;
   for (int r = 0; r < 3; ++r)

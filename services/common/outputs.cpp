@@ -35,8 +35,8 @@ void TrajectoryCsv::write(const StepRecord& r) {
   for (const Vec3& p : r.obstacle_position_m) v3(p);
   if (controller_columns_) {
     v3(r.position_terms->e1);
-    out_ << ',' << r.fq_hat << ',' << r.setpoint->thrust_N << ',' << r.setpoint->euler_rad[0]
-         << ',' << r.setpoint->euler_rad[1];
+    out_ << ',' << r.fq_hat << ',' << r.setpoint->thrust_N << ',' << r.setpoint->euler_rad[0] << ','
+         << r.setpoint->euler_rad[1];
     for (double g : r.position_terms->distance_ratio) out_ << ',' << g;
   }
   out_ << '\n';
@@ -107,6 +107,5 @@ void print_summary(const RunMetrics& m, double wall_s) {
   if (m.diverged)
     std::printf("DIVERGED at t = %.4f s: %s\n", *m.diverged_time_s, m.diverged_reason.c_str());
 }
-
 
 }  // namespace blf

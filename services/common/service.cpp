@@ -7,23 +7,34 @@ namespace blf::svc {
 
 const char* service_name(ServiceId id) {
   switch (id) {
-    case ServiceId::kPlantSim: return "plant_sim";
-    case ServiceId::kPerception: return "perception";
-    case ServiceId::kPositionControl: return "position_control";
-    case ServiceId::kAttitudeControl: return "attitude_control";
-    case ServiceId::kMixer: return "mixer";
-    case ServiceId::kRecorder: return "recorder";
+    case ServiceId::kPlantSim:
+      return "plant_sim";
+    case ServiceId::kPerception:
+      return "perception";
+    case ServiceId::kPositionControl:
+      return "position_control";
+    case ServiceId::kAttitudeControl:
+      return "attitude_control";
+    case ServiceId::kMixer:
+      return "mixer";
+    case ServiceId::kRecorder:
+      return "recorder";
   }
   return "unknown";
 }
 
 void EventCounters::on_event(const bus::Event& e) {
   if (e.kind == bus::EventKind::kMatched) return;  // informational only
+  // A writer coming alive (at discovery) is normal; losing one is what deserves a warning.
+  const bool benign = e.kind == bus::EventKind::kLivelinessChanged &&
+                      e.detail.find("not_alive 0") != std::string::npos;
   const std::int64_t now = runtime::monotonic_ns();
   std::lock_guard lock(mu_);
   Entry& en = entries_[{static_cast<int>(e.kind), e.topic}];
   ++en.count;
-  if (now - en.last_log_ns >= 1'000'000'000) {  // bounded: once per second per kind and topic
+  if (benign) {
+    spdlog::debug("{} on {}: {}", bus::event_name(e.kind), e.topic, e.detail);
+  } else if (now - en.last_log_ns >= 1'000'000'000) {  // bounded: once a second per kind, topic
     spdlog::warn("{} on {}: {} (total {}, {} more since last report)", bus::event_name(e.kind),
                  e.topic, e.detail, en.count, en.unlogged);
     en.last_log_ns = now;
@@ -60,7 +71,8 @@ Service::Service(ServiceId id, int argc, char** argv,
   std::vector<std::string> overrides;
   app.add_option("--scenario", scenario_file, "Scenario YAML file")->required();
   app.add_option("--set", overrides, "Override a scenario key (key=value)");
-  app.add_option("--vendor", vendor, "fastdds or cyclonedds (default: $BLF_DDS_VENDOR, else fastdds)");
+  app.add_option("--vendor", vendor,
+                 "fastdds or cyclonedds (default: $BLF_DDS_VENDOR, else fastdds)");
   app.add_option("--mode", mode, "lockstep or realtime")->capture_default_str();
   app.add_option("--out", out, "Output folder")->capture_default_str();
   app.add_option("--domain", domain_id_, "DDS domain id")->capture_default_str();
@@ -127,8 +139,8 @@ void Service::wait_for(const std::function<bool()>& matched, const std::string& 
   while (!matched()) {
     if (runtime::stop_requested()) throw ServiceError("stopped while waiting for " + what);
     if (runtime::monotonic_ns() > deadline) {
-      throw ServiceError("timed out after " + std::to_string(input_timeout_s_) +
-                         " s waiting for " + what);
+      throw ServiceError("timed out after " + std::to_string(input_timeout_s_) + " s waiting for " +
+                         what);
     }
     heartbeat(0);
     runtime::sleep_until_ns(runtime::monotonic_ns() + 5'000'000);

@@ -143,8 +143,7 @@ class Service {
 // Throws ServiceError if it does not arrive within the input timeout, or if a newer step
 // arrives first (a lost sample). Returns false if the service is asked to stop.
 template <class T>
-bool take_step(Service& svc, bus::Reader<T>& r, std::uint64_t step, T& out,
-               const char* what) {
+bool take_step(Service& svc, bus::Reader<T>& r, std::uint64_t step, T& out, const char* what) {
   const std::int64_t deadline =
       runtime::monotonic_ns() + static_cast<std::int64_t>(svc.input_timeout_s() * 1e9);
   T m;

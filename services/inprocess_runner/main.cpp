@@ -11,7 +11,6 @@
 
 #include "common/outputs.hpp"
 
-
 int main(int argc, char** argv) {
   CLI::App app{"Fly a scenario with all components in one process (zero-order hold between loops)"};
   std::string scenario_file;
@@ -73,7 +72,8 @@ int main(int argc, char** argv) {
     if (tty && last_report != start) std::fputc('\n', stderr);
     const double wall = std::chrono::duration<double>(clock::now() - start).count();
     const blf::RunMetrics& m = sim.metrics();
-    std::ofstream(out / "metrics.json") << metrics_to_json(scenario, m, wall, "inprocess").dump(2) << '\n';
+    std::ofstream(out / "metrics.json")
+        << metrics_to_json(scenario, m, wall, "inprocess").dump(2) << '\n';
     blf::print_summary(m, wall);
     return m.diverged ? 1 : 0;
   } catch (const std::exception& e) {

@@ -46,7 +46,8 @@ int main(int argc, char** argv) {
     std::uint64_t seq = 0;
     auto update_and_publish = [&] {
       std::vector<ObstacleSample> truth;
-      for (const auto& m : latest) truth.push_back({svc::vec3(m.position_m), svc::vec3(m.velocity_m_s)});
+      for (const auto& m : latest)
+        truth.push_back({svc::vec3(m.position_m), svc::vec3(m.velocity_m_s)});
       const auto& tracks = stage.update(latest[0].stamp.sim_time_s, truth);
       for (std::size_t i = 0; i < tracks.size(); ++i) {
         tr.obstacle_id = latest[i].obstacle_id;

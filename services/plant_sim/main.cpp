@@ -22,7 +22,8 @@ msg::NavigationGoal make_goal(const Scenario& sc, std::uint32_t vehicle_id) {
   g.vehicle_id = vehicle_id;
   g.waypoint_count = static_cast<std::uint32_t>(sc.goal.waypoints_m.size());
   for (std::size_t i = 0; i < sc.goal.waypoints_m.size(); ++i) {
-    for (int c = 0; c < 3; ++c) g.waypoints_m[3 * i + static_cast<std::size_t>(c)] = sc.goal.waypoints_m[i][c];
+    for (int c = 0; c < 3; ++c)
+      g.waypoints_m[3 * i + static_cast<std::size_t>(c)] = sc.goal.waypoints_m[i][c];
   }
   g.waypoint_tolerance_m = sc.goal.waypoint_tolerance_m;
   g.yaw_rad = sc.goal.yaw_rad;
@@ -67,7 +68,8 @@ int main(int argc, char** argv) {
           msg::ServiceStatus st;
           while (status_in->take(st)) {
             const char* n = svc::service_name(static_cast<svc::ServiceId>(st.service));
-            if (ready.count(n) && st.state >= static_cast<std::uint8_t>(svc::ServiceState::kReady)) {
+            if (ready.count(n) &&
+                st.state >= static_cast<std::uint8_t>(svc::ServiceState::kReady)) {
               ready[n] = true;
             }
           }
@@ -143,7 +145,8 @@ int main(int argc, char** argv) {
         if (!current) ++late_commands;
         if (have_cmd) plant.apply(svc::vec4(cmd.rotor_speed_rad_s));
       }
-      const bool ok = metrics.observe(t, x, plant.rotor_speed(), obstacle_truth_for_metrics(sc, truth, t));
+      const bool ok =
+          metrics.observe(t, x, plant.rotor_speed(), obstacle_truth_for_metrics(sc, truth, t));
       if (k % sc.output.trajectory_decimation == 0) {
         std::vector<Vec3> positions;
         for (const auto& o : truth) positions.push_back(o.position_m);
@@ -161,7 +164,8 @@ int main(int argc, char** argv) {
     }
     const double wall = static_cast<double>(runtime::monotonic_ns() - start) * 1e-9;
     const RunMetrics& m = metrics.result();
-    s.set_state(runtime::stop_requested() ? svc::ServiceState::kFailed : svc::ServiceState::kFinished);
+    s.set_state(runtime::stop_requested() ? svc::ServiceState::kFailed
+                                          : svc::ServiceState::kFinished);
     nlohmann::json j = metrics_to_json(sc, m, wall, s.lockstep() ? "lockstep" : "realtime");
     j["vendor"] = bus::vendor_name(s.vendor());
     if (!s.lockstep()) {
@@ -169,7 +173,8 @@ int main(int argc, char** argv) {
       j["steps_on_held_command"] = late_commands;
     }
     std::ofstream(s.out_dir() / "plant_metrics.json") << j.dump(2) << '\n';
-    s.write_stats({{"loop", stats.to_json()}, {"state_to_rotor_command_latency_ms", chain_latency.summary_ms()}});
+    s.write_stats({{"loop", stats.to_json()},
+                   {"state_to_rotor_command_latency_ms", chain_latency.summary_ms()}});
     print_summary(m, wall);
     if (runtime::stop_requested()) {
       spdlog::warn("stopped by signal {} at step {}", runtime::stop_signal(), m.sim_steps);

@@ -107,8 +107,8 @@ int main(int argc, char** argv) {
     dg.active_fixes = active_fixes(sc.fixes);
     std::uint64_t seq = 0;
     auto compute_and_publish = [&] {
-      const Mat3 vehicle_cov =
-          latest.empty() ? sc.chance.vehicle_position_cov_m2 : svc::mat3(latest[0].vehicle_position_cov_m2);
+      const Mat3 vehicle_cov = latest.empty() ? sc.chance.vehicle_position_cov_m2
+                                              : svc::mat3(latest[0].vehicle_position_cov_m2);
       const AttitudeSetpoint& out =
           stage.update(st.stamp.sim_time_s, svc::to_state(st), tracks, vehicle_cov);
       const BlfTerms& terms = stage.terms();
@@ -157,7 +157,8 @@ int main(int argc, char** argv) {
         for (bool h : have) all_tracks = all_tracks && h;
         if (have_state && all_tracks) {
           stats.input_age("VehicleState").add(now - st.stamp.state_wall_time_ns);
-          if (need_tracks) stats.input_age("ObstacleTrack").add(now - latest[0].stamp.state_wall_time_ns);
+          if (need_tracks)
+            stats.input_age("ObstacleTrack").add(now - latest[0].stamp.state_wall_time_ns);
           compute_and_publish();
         }
         s.heartbeat(st.stamp.sim_step);

@@ -148,6 +148,19 @@ bool take_where(bus::Reader<T>& r, P&& pred, T& out, Clock::duration timeout = 5
   }
 }
 
+// Writes `m` every 20 ms until the reader takes a sample satisfying `pred`. matched() alone is not
+// enough: Fast DDS 2.9 keeps deleted Cyclone endpoints matched (it ignores Cyclone's SEDP
+// dispose), so the counts can be >= 1 before this pair has matched, and a volatile sample
+// written before the match is never delivered.
+template <class T, class P>
+bool deliver(bus::Writer<T>& w, bus::Reader<T>& r, const T& m, P&& pred, T& got) {
+  for (const auto end = Clock::now() + 5s; Clock::now() < end;) {
+    w.write(m);
+    if (take_where(r, pred, got, 20ms)) return true;
+  }
+  return false;
+}
+
 // Distinct values, including the awkward ones (-0, denormal, max, a NaN with a payload), so a
 // swapped, truncated or converted field shows up.
 class Filler {
@@ -210,11 +223,9 @@ TEST_P(BusPairTest, VehicleStateRoundTripIsBitExact) {
   Filler f;
   f.fill(s.position_m), f.fill(s.velocity_m_s), f.fill(s.euler_rad), f.fill(s.body_rate_rad_s);
   f.fill(s.rotor_speed_rad_s);
-  w.write(s);
-
   msg::VehicleState got;
-  ASSERT_TRUE(take_where(
-      r, [&](const auto& m) { return m.vehicle_id == s.vehicle_id; }, got));
+  ASSERT_TRUE(deliver(
+      w, r, s, [&](const auto& m) { return m.vehicle_id == s.vehicle_id; }, got));
   EXPECT_EQ(got.stamp.sim_step, s.stamp.sim_step);
   EXPECT_EQ(std::bit_cast<std::uint64_t>(got.stamp.sim_time_s),
             std::bit_cast<std::uint64_t>(s.stamp.sim_time_s));
@@ -234,19 +245,19 @@ TEST_P(BusPairTest, KeyedObstacleTracksArriveAsTwoInstances) {
   ASSERT_TRUE(matched(w, r));
 
   const std::uint32_t vehicle = unique_id();
+  std::map<std::uint32_t, msg::ObstacleTrack> seen;
+  msg::ObstacleTrack got;
   for (std::uint32_t id : {7u, 9u}) {
     msg::ObstacleTrack t;
     t.vehicle_id = vehicle;
     t.obstacle_id = id;
     t.position_m = {1.0 * id, 2.0 * id, 3.0 * id};
     t.position_cov_m2[8] = 0.01 * id;
-    w.write(t);
+    const bool ok = deliver(
+        w, r, t, [&](const auto& m) { return m.vehicle_id == vehicle && m.obstacle_id == id; },
+        got);
+    if (ok) seen[id] = got;
   }
-  std::map<std::uint32_t, msg::ObstacleTrack> seen;
-  msg::ObstacleTrack got;
-  while (seen.size() < 2 && take_where(
-                                r, [&](const auto& m) { return m.vehicle_id == vehicle; }, got))
-    seen[got.obstacle_id] = got;
   ASSERT_EQ(seen.size(), 2u);
   for (std::uint32_t id : {7u, 9u}) {
     ASSERT_TRUE(seen.count(id)) << "obstacle " << id;
@@ -308,9 +319,11 @@ TEST_P(BusPairTest, DeadlineMissAndLivelinessAreReported) {
   bus::Writer<msg::RotorCommand> w(*wp_, q);
   bus::Reader<msg::RotorCommand> r(*rp_, q);
   ASSERT_TRUE(matched(w, r));
-  msg::RotorCommand c;
+  msg::RotorCommand c, got;
   c.vehicle_id = unique_id();
-  w.write(c);  // then silence
+  ASSERT_TRUE(deliver(
+      w, r, c, [&](const auto& m) { return m.vehicle_id == c.vehicle_id; }, got));
+  // ... then silence.
   auto all_seen = [&] {
     return wrec_->find(EventKind::kOfferedDeadlineMissed, topic) &&
            rrec_->find(EventKind::kDeadlineMissed, topic) &&
@@ -321,7 +334,7 @@ TEST_P(BusPairTest, DeadlineMissAndLivelinessAreReported) {
   EXPECT_TRUE(rrec_->find(EventKind::kDeadlineMissed, topic)) << "reader side";
   const auto alive = rrec_->find(EventKind::kLivelinessChanged, topic);
   ASSERT_TRUE(alive) << "reader side";
-  EXPECT_NE(alive->detail.find("alive 1"), std::string::npos) << alive->detail;
+  EXPECT_GE(alive->total, 1) << alive->detail;  // total: the alive count
 }
 
 // Informational: one-hop latency of VehicleState with the lockstep QoS, one sample in flight.
@@ -332,6 +345,9 @@ TEST_P(BusPairTest, OneHopLatency) {
   ASSERT_TRUE(matched(w, r));
   msg::VehicleState s, got;
   s.vehicle_id = unique_id();
+  s.stamp.writer_seq = ~0ULL;
+  ASSERT_TRUE(deliver(
+      w, r, s, [&](const auto& m) { return m.vehicle_id == s.vehicle_id; }, got));
   std::vector<double> us;
   auto next = Clock::now();
   for (std::uint64_t i = 0; i < 300; ++i) {
