@@ -6,11 +6,18 @@ add_executable(unit_tests
   unit/model_test.cpp unit/mixer_test.cpp unit/attitude_test.cpp unit/control_misc_test.cpp
   unit/blf_identity_test.cpp
   unit/estimation_test.cpp
+  unit/mcap_test.cpp
 )
-target_link_libraries(unit_tests PRIVATE blf_sim blf_scenario GTest::gtest_main blf_warnings)
+target_link_libraries(unit_tests PRIVATE blf_sim blf_scenario blf_mcap GTest::gtest_main blf_warnings)
 target_compile_definitions(unit_tests PRIVATE
   BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
 gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60)
+
+# libFuzzer on the MCAP reader and recover(): built with clang by the script (the main build uses
+# g++), a bounded run on seeds from our writer; stops by itself.
+add_test(NAME fuzz.mcap_reader COMMAND ${PROJECT_SOURCE_DIR}/tests/fuzz/run_fuzz.sh ${CMAKE_BINARY_DIR}/fuzz)
+set_tests_properties(fuzz.mcap_reader PROPERTIES LABELS fuzz TIMEOUT 180
+                     ENVIRONMENT "FUZZ_SECONDS=60;FUZZ_BUDGET=150")
 
 # Scenario tests: the paper's claims on S1-S3, flown in-process.
 add_executable(scenario_tests scenario/paper_scenarios_test.cpp)
@@ -30,12 +37,13 @@ target_compile_definitions(integration_tests PRIVATE
 add_dependencies(integration_tests blf_inprocess)
 gtest_discover_tests(integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS integration)
 
-# Bus integration tests: real DDS on loopback for every (writer, reader) vendor pair, and the
-# Fast DDS guard (each case in a fresh bus_guard_probe process). Domain 42; the vendor configs of
-# deploy/dds pin all traffic to 127.0.0.1.
+# Bus integration tests: real DDS on loopback for every (writer, reader) vendor pair, the
+# type-mismatch reports, and the Fast DDS guard (each case in a fresh bus_guard_probe process).
+# Domain 42; the vendor configs of deploy/dds pin all traffic to 127.0.0.1.
 add_executable(bus_guard_probe integration/bus_guard_probe.cpp)
 target_link_libraries(bus_guard_probe PRIVATE blf_bus blf_warnings)
-add_executable(bus_tests integration/bus_test.cpp integration/bus_guard_test.cpp)
+add_executable(bus_tests integration/bus_test.cpp integration/bus_guard_test.cpp
+                         integration/bus_mismatch_test.cpp)
 target_link_libraries(bus_tests PRIVATE blf_bus GTest::gtest_main blf_warnings)
 target_compile_definitions(bus_tests PRIVATE
   BLF_GUARD_PROBE_BIN="$<TARGET_FILE:bus_guard_probe>"
@@ -90,3 +98,11 @@ if(DOCKER_COMPOSE)
            COMMAND ${DOCKER_COMPOSE} -f ${PROJECT_SOURCE_DIR}/deploy/compose.yaml config -q)
   set_tests_properties(deploy.compose_config PROPERTIES LABELS deploy)
 endif()
+
+# deploy/plot_figures.py: the paper's figure set for a short in-process S3 run; bad input fails
+# clearly.
+add_test(NAME plots.figures
+         COMMAND ${Python3_EXECUTABLE} -m unittest -v test_plot_figures
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/integration)
+set_tests_properties(plots.figures PROPERTIES LABELS plots TIMEOUT 300
+  ENVIRONMENT "BLF_BIN_DIR=${CMAKE_BINARY_DIR}/services")

@@ -42,6 +42,8 @@ const char* event_name(EventKind k) {
       return "sample_rejected";
     case EventKind::kMatched:
       return "matched";
+    case EventKind::kTypeMismatch:
+      return "type_mismatch";
   }
   return "unknown";
 }

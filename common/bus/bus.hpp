@@ -39,15 +39,18 @@ enum class EventKind {
   kLivelinessLost,         // this writer failed its liveliness
   kSampleLost,
   kSampleRejected,
-  kMatched,  // an endpoint matched or unmatched (informational)
+  kMatched,       // an endpoint matched or unmatched (informational)
+  kTypeMismatch,  // a remote endpoint uses one of our topic names with another type name
 };
 const char* event_name(EventKind k);
 
 struct Event {
   EventKind kind;
   std::string topic;
-  std::string detail;      // e.g. the QoS policy, or "alive 1 not_alive 0"
-  std::int64_t total = 0;  // the vendor's running total for this status
+  // e.g. the QoS policy, "alive 1 not_alive 0", or "remote writer type blf_msgs::ObstacleTruth,
+  // local type blf_msgs::VehicleState"
+  std::string detail;
+  std::int64_t total = 0;  // the vendor's running total for this status (type mismatches: ours)
 };
 // Called from middleware threads: must be thread-safe and must not block.
 using EventHandler = std::function<void(const Event&)>;
@@ -93,12 +96,21 @@ struct ParticipantOptions {
   std::string name;  // participant name, e.g. the service name
 };
 
+// A participant reports kTypeMismatch once per remote endpoint (and local type) that uses a
+// topic name this participant has had an endpoint on with a different type name; such endpoints
+// never match, so no sample crosses.
 class Participant {
  public:
   virtual ~Participant() = default;
   virtual Vendor vendor() const = 0;
-  virtual std::unique_ptr<RawWriter> make_writer(TopicId topic, const QosProfile& qos) = 0;
-  virtual std::unique_ptr<RawReader> make_reader(TopicId topic, const QosProfile& qos) = 0;
+  // `topic_name` is a test and diagnostic hook: empty (always, in services) means the topic's own
+  // name; otherwise the endpoint carries `topic`'s type under that name, e.g. to provoke a type
+  // mismatch. Fast DDS holds one type per topic name and participant, so there a name already
+  // used with another type throws BusError.
+  virtual std::unique_ptr<RawWriter> make_writer(TopicId topic, const QosProfile& qos,
+                                                 std::string_view topic_name = {}) = 0;
+  virtual std::unique_ptr<RawReader> make_reader(TopicId topic, const QosProfile& qos,
+                                                 std::string_view topic_name = {}) = 0;
 };
 
 // Creates a participant of the given vendor pinned to loopback by its shipped configuration

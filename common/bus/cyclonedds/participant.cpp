@@ -6,6 +6,7 @@
 //
 // Threading: Cyclone calls the listeners from its own threads (receive, timed-event); the
 // EventHandler is documented as thread-safe and non-blocking. A reader is used by one thread.
+// Status listeners: status.hpp; type-mismatch detection from the builtin topics: discovery.hpp.
 #include "bus/cyclonedds/participant.hpp"
 
 #include <dds/dds.h>
@@ -16,8 +17,10 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <utility>
 
+#include "bus/cyclonedds/discovery.hpp"
 #include "bus/cyclonedds/status.hpp"
 #include "cyclone_convert.hpp"
 
@@ -83,15 +86,15 @@ dds_entity_t make_topic(dds_entity_t pp, const dds_topic_descriptor_t& desc, con
 template <class T, class V>
 class CycWriter final : public RawWriter {
  public:
-  CycWriter(dds_entity_t pp, const char* name, const QosProfile& p, const EventHandlerPtr& h)
+  CycWriter(dds_entity_t pp, const std::string& name, const QosProfile& p, const EventHandlerPtr& h)
       : ctx_{name, h} {
-    topic_ = make_topic(pp, cyclone::descriptor(static_cast<const T*>(nullptr)), name);
+    topic_ = make_topic(pp, cyclone::descriptor(static_cast<const T*>(nullptr)), name.c_str());
     const QosPtr q = make_qos(p, true);
     const ListenerPtr l = cyclonedds::make_writer_listener(&ctx_);
     writer_ = dds_create_writer(pp, topic_, q.get(), l.get());
     if (writer_ < 0) {
       dds_delete(topic_);
-      fail("cannot create writer", name, writer_);
+      fail("cannot create writer", name.c_str(), writer_);
     }
   }
   CycWriter(const CycWriter&) = delete;
@@ -124,16 +127,16 @@ class CycWriter final : public RawWriter {
 template <class T, class V>
 class CycReader final : public RawReader {
  public:
-  CycReader(dds_entity_t pp, const char* name, const QosProfile& p, const EventHandlerPtr& h)
+  CycReader(dds_entity_t pp, const std::string& name, const QosProfile& p, const EventHandlerPtr& h)
       : ctx_{name, h} {
-    topic_ = make_topic(pp, cyclone::descriptor(static_cast<const T*>(nullptr)), name);
+    topic_ = make_topic(pp, cyclone::descriptor(static_cast<const T*>(nullptr)), name.c_str());
     const QosPtr q = make_qos(p, false);
     const ListenerPtr l = cyclonedds::make_reader_listener(&ctx_);
     reader_ = dds_create_reader(pp, topic_, q.get(), l.get());
     if (reader_ < 0) {
       const dds_return_t rc = reader_;
       dds_delete(topic_);
-      fail("cannot create reader", name, rc);
+      fail("cannot create reader", name.c_str(), rc);
     }
     // wait(): a waitset on a read condition over unread samples. Samples taken are removed,
     // so every sample in the cache is unread and one already waiting triggers it at once.
@@ -145,7 +148,7 @@ class CycReader final : public RawReader {
       dds_delete(waitset_);
       dds_delete(reader_);  // deletes the read condition too
       dds_delete(topic_);
-      fail("cannot create waitset for", name, rc);
+      fail("cannot create waitset for", name.c_str(), rc);
     }
   }
   CycReader(const CycReader&) = delete;
@@ -285,7 +288,7 @@ void check_config() {
 class CycParticipant final : public Participant {
  public:
   CycParticipant(const ParticipantOptions& o, EventHandler on_event)
-      : handler_(std::make_shared<const EventHandler>(std::move(on_event))) {
+      : handler_(std::make_shared<const EventHandler>(std::move(on_event))), discovery_(handler_) {
     check_config();
     if (o.domain_id < 0 || o.domain_id > 232) {
       throw BusError("cyclonedds: domain id " + std::to_string(o.domain_id) + " out of 0..232");
@@ -298,30 +301,41 @@ class CycParticipant final : public Participant {
                      std::getenv("CYCLONEDDS_URI") + "'): " + dds_strretcode(pp_) +
                      " (Cyclone rejects an unknown element or interface; its reason is on stderr)");
     }
+    try {
+      discovery_.start(pp_);
+    } catch (...) {
+      dds_delete(pp_);
+      throw;
+    }
   }
   CycParticipant(const CycParticipant&) = delete;
   CycParticipant& operator=(const CycParticipant&) = delete;
   // Deletes every entity still owned (endpoints destroyed later find theirs gone: harmless).
-  ~CycParticipant() override { dds_delete(pp_); }
+  ~CycParticipant() override {
+    discovery_.stop();
+    dds_delete(pp_);
+  }
 
   Vendor vendor() const override { return Vendor::kCycloneDds; }
 
-  std::unique_ptr<RawWriter> make_writer(TopicId topic, const QosProfile& qos) override {
+  std::unique_ptr<RawWriter> make_writer(TopicId topic, const QosProfile& qos,
+                                         std::string_view name) override {
     switch (topic) {
 #define BLF_CYC_WRITER(Type, Name) \
   case TopicId::k##Type:           \
-    return std::make_unique<CycWriter<msg::Type, blf_msgs_##Type>>(pp_, Name, qos, handler_);
+    return endpoint<CycWriter<msg::Type, blf_msgs_##Type>, msg::Type>(name, Name, qos);
       BLF_FOR_EACH_TOPIC(BLF_CYC_WRITER)
 #undef BLF_CYC_WRITER
     }
     throw BusError("cyclonedds: unknown topic id " + std::to_string(static_cast<int>(topic)));
   }
 
-  std::unique_ptr<RawReader> make_reader(TopicId topic, const QosProfile& qos) override {
+  std::unique_ptr<RawReader> make_reader(TopicId topic, const QosProfile& qos,
+                                         std::string_view name) override {
     switch (topic) {
 #define BLF_CYC_READER(Type, Name) \
   case TopicId::k##Type:           \
-    return std::make_unique<CycReader<msg::Type, blf_msgs_##Type>>(pp_, Name, qos, handler_);
+    return endpoint<CycReader<msg::Type, blf_msgs_##Type>, msg::Type>(name, Name, qos);
       BLF_FOR_EACH_TOPIC(BLF_CYC_READER)
 #undef BLF_CYC_READER
     }
@@ -329,7 +343,18 @@ class CycParticipant final : public Participant {
   }
 
  private:
-  EventHandlerPtr handler_;  // shared with every endpoint's listener argument
+  // An endpoint of type T on `name` (empty: the topic's own name `own`), checked for type
+  // mismatches against the endpoints discovered so far.
+  template <class E, class T>
+  std::unique_ptr<E> endpoint(std::string_view name, const char* own, const QosProfile& qos) {
+    const std::string n = name.empty() ? std::string(own) : std::string(name);
+    auto e = std::make_unique<E>(pp_, n, qos, handler_);
+    discovery_.local(n, cyclone::descriptor(static_cast<const T*>(nullptr)).m_typename);
+    return e;
+  }
+
+  EventHandlerPtr handler_;          // shared with every endpoint's listener argument
+  cyclonedds::Discovery discovery_;  // outlives pp_'s builtin readers (stopped first)
   dds_entity_t pp_ = 0;
 };
 

@@ -1,14 +1,15 @@
 // Fast DDS backend of the bus seam, on the DDS-layer C++ API (eprosima::fastdds::dds, 2.9).
 //
 // Ownership: a shared Core holds the DomainParticipant, its one Publisher and one Subscriber, the
-// Topics (one per name, each type registered once) and every endpoint listener. The Participant
+// Topics (one per name, each type registered once), every endpoint listener and the participant
+// (discovery) listener. The Participant
 // and every endpoint it made hold the Core, so an endpoint outliving its Participant stays valid;
 // the DDS entities go when the last holder does. Listeners live as long as the Core, so a
 // callback never runs on a freed listener.
 //
 // Threading: make_writer/make_reader may be called from any thread (the topic table is locked).
-// write() and take() keep no shared scratch state. Status listeners: status.hpp. QoS mapping and
-// the loopback check: qos_map.hpp.
+// write() and take() keep no shared scratch state. Status listeners: status.hpp. Type-mismatch
+// detection from discovery: discovery.hpp. QoS mapping and the loopback check: qos_map.hpp.
 #include "bus/fastdds/participant.hpp"
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -28,9 +29,11 @@
 #include <map>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "blf_msgsPubSubTypes.h"
+#include "bus/fastdds/discovery.hpp"
 #include "bus/fastdds/qos_map.hpp"
 #include "bus/fastdds/status.hpp"
 #include "fastdds_convert.hpp"
@@ -57,11 +60,13 @@ BLF_FOR_EACH_TOPIC(BLF_FAST_TYPES)
 
 struct Core {
   EventHandler on_event;
+  detail::TypeMismatchTracker types;  // has its own lock, never held while calling Fast DDS
+  DiscoveryListener discovery{on_event, types};
   dds::DomainParticipant* participant = nullptr;
   dds::Publisher* publisher = nullptr;
   dds::Subscriber* subscriber = nullptr;
   std::mutex mu;  // guards topics and listeners
-  std::map<TopicId, dds::Topic*> topics;
+  std::map<std::string, dds::Topic*, std::less<>> topics;
   std::vector<std::unique_ptr<dds::DataWriterListener>> writer_listeners;
   std::vector<std::unique_ptr<dds::DataReaderListener>> reader_listeners;
 
@@ -69,7 +74,9 @@ struct Core {
     auto* factory = dds::DomainParticipantFactory::get_instance();
     dds::DomainParticipantQos q = factory->get_default_participant_qos();
     if (!o.name.empty()) q.name(o.name);
-    participant = factory->create_participant(o.domain_id, q, nullptr, dds::StatusMask::none());
+    // Mask none: the listener gets the discovery callbacks (never masked in 2.9) but no status,
+    // so every endpoint status stays with its endpoint's listener.
+    participant = factory->create_participant(o.domain_id, q, &discovery, dds::StatusMask::none());
     if (participant == nullptr)
       throw BusError("Fast DDS: cannot create participant '" + o.name + "' on domain " +
                      std::to_string(o.domain_id));
@@ -91,37 +98,45 @@ struct Core {
     participant = nullptr;
   }
 
-  // The topic of `id`, created (and its type registered) on first use. Caller holds `mu`.
+  // The topic `name` of type PubSub, created (and the type registered) on first use. A
+  // participant holds one Topic per name, so a name already used with another type is refused.
+  // Caller holds `mu`.
   template <class PubSub>
-  dds::Topic* topic(TopicId id, const char* name) {
-    if (auto it = topics.find(id); it != topics.end()) return it->second;
-    dds::TypeSupport type(new PubSub());
-    if (type.register_type(participant) != ReturnCode_t::RETCODE_OK)
-      throw BusError(std::string("Fast DDS: cannot register the type of topic ") + name);
+  dds::Topic* topic(const std::string& name) {
+    dds::TypeSupport type = participant->find_type(PubSub().getName());
+    if (type.empty()) {
+      type = dds::TypeSupport(new PubSub());
+      if (type.register_type(participant) != ReturnCode_t::RETCODE_OK)
+        throw BusError("Fast DDS: cannot register the type of topic " + name);
+    }
+    if (auto it = topics.find(name); it != topics.end()) {
+      if (it->second->get_type_name() != type.get_type_name())
+        throw BusError("Fast DDS: topic " + name + " already has type " +
+                       it->second->get_type_name() + " on this participant, not " +
+                       type.get_type_name());
+      return it->second;
+    }
     dds::Topic* t = participant->create_topic(name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
-    if (t == nullptr) throw BusError(std::string("Fast DDS: cannot create topic ") + name);
-    topics.emplace(id, t);
+    if (t == nullptr) throw BusError("Fast DDS: cannot create topic " + name);
+    topics.emplace(name, t);
     return t;
+  }
+
+  // An endpoint of ours exists on `name` with type PubSub: checks it against the remote
+  // endpoints discovered so far. Caller does not hold `mu` (the handler runs here).
+  template <class PubSub>
+  void local_endpoint(const std::string& name) {
+    emit_all(on_event, types.add_local(name, PubSub().getName()));
   }
 };
 
 template <class Msg>
 class FastWriter final : public RawWriter {
  public:
-  FastWriter(std::shared_ptr<Core> core, TopicId id, const char* name, const QosProfile& qos)
-      : core_(std::move(core)), name_(name) {
-    std::lock_guard lock(core_->mu);
-    dds::Topic* t = core_->topic<typename FastTypes<Msg>::PubSub>(id, name);
-    // Owned by the Core before the endpoint exists, so it outlives every callback.
-    auto* listener = core_->writer_listeners
-                         .emplace_back(std::make_unique<WriterListener>(core_->on_event, name))
-                         .get();
-    const auto mask = dds::StatusMask::publication_matched()
-                      << dds::StatusMask::offered_deadline_missed()
-                      << dds::StatusMask::offered_incompatible_qos()
-                      << dds::StatusMask::liveliness_lost();
-    w_ = core_->publisher->create_datawriter(t, writer_qos(*core_->publisher, qos), listener, mask);
-    if (w_ == nullptr) throw BusError(std::string("Fast DDS: cannot create a writer on ") + name);
+  FastWriter(std::shared_ptr<Core> core, std::string name, const QosProfile& qos)
+      : core_(std::move(core)), name_(std::move(name)) {
+    create(qos);
+    core_->local_endpoint<typename FastTypes<Msg>::PubSub>(name_);
   }
   ~FastWriter() override { core_->publisher->delete_datawriter(w_); }
   FastWriter(const FastWriter&) = delete;
@@ -131,7 +146,7 @@ class FastWriter final : public RawWriter {
     typename FastTypes<Msg>::Sample v;
     fastdds::to_vendor(*static_cast<const Msg*>(msg), v);
     if (w_->write(&v, dds::HANDLE_NIL) != ReturnCode_t::RETCODE_OK)
-      throw BusError(std::string("Fast DDS: write failed on ") + name_);
+      throw BusError("Fast DDS: write failed on " + name_);
   }
   int matched_readers() const override {
     dds::PublicationMatchedStatus s;
@@ -139,31 +154,33 @@ class FastWriter final : public RawWriter {
   }
 
  private:
+  void create(const QosProfile& qos) {
+    std::lock_guard lock(core_->mu);
+    dds::Topic* t = core_->topic<typename FastTypes<Msg>::PubSub>(name_);
+    // Owned by the Core before the endpoint exists, so it outlives every callback.
+    auto* listener = core_->writer_listeners
+                         .emplace_back(std::make_unique<WriterListener>(core_->on_event, name_))
+                         .get();
+    const auto mask = dds::StatusMask::publication_matched()
+                      << dds::StatusMask::offered_deadline_missed()
+                      << dds::StatusMask::offered_incompatible_qos()
+                      << dds::StatusMask::liveliness_lost();
+    w_ = core_->publisher->create_datawriter(t, writer_qos(*core_->publisher, qos), listener, mask);
+    if (w_ == nullptr) throw BusError("Fast DDS: cannot create a writer on " + name_);
+  }
+
   std::shared_ptr<Core> core_;
-  const char* name_;
+  const std::string name_;
   dds::DataWriter* w_ = nullptr;
 };
 
 template <class Msg>
 class FastReader final : public RawReader {
  public:
-  FastReader(std::shared_ptr<Core> core, TopicId id, const char* name, const QosProfile& qos)
+  FastReader(std::shared_ptr<Core> core, const std::string& name, const QosProfile& qos)
       : core_(std::move(core)) {
-    std::lock_guard lock(core_->mu);
-    dds::Topic* t = core_->topic<typename FastTypes<Msg>::PubSub>(id, name);
-    // Owned by the Core before the endpoint exists, so it outlives every callback.
-    auto* listener = core_->reader_listeners
-                         .emplace_back(std::make_unique<ReaderListener>(core_->on_event, name))
-                         .get();
-    // Not data_available: readers are polled (take/wait), so no callback per sample.
-    const auto mask = dds::StatusMask::subscription_matched()
-                      << dds::StatusMask::requested_deadline_missed()
-                      << dds::StatusMask::requested_incompatible_qos()
-                      << dds::StatusMask::liveliness_changed() << dds::StatusMask::sample_lost()
-                      << dds::StatusMask::sample_rejected();
-    r_ = core_->subscriber->create_datareader(t, reader_qos(*core_->subscriber, qos), listener,
-                                              mask);
-    if (r_ == nullptr) throw BusError(std::string("Fast DDS: cannot create a reader on ") + name);
+    create(name, qos);
+    core_->local_endpoint<typename FastTypes<Msg>::PubSub>(name);
   }
   ~FastReader() override { core_->subscriber->delete_datareader(r_); }
   FastReader(const FastReader&) = delete;
@@ -190,6 +207,24 @@ class FastReader final : public RawReader {
   }
 
  private:
+  void create(const std::string& name, const QosProfile& qos) {
+    std::lock_guard lock(core_->mu);
+    dds::Topic* t = core_->topic<typename FastTypes<Msg>::PubSub>(name);
+    // Owned by the Core before the endpoint exists, so it outlives every callback.
+    auto* listener = core_->reader_listeners
+                         .emplace_back(std::make_unique<ReaderListener>(core_->on_event, name))
+                         .get();
+    // Not data_available: readers are polled (take/wait), so no callback per sample.
+    const auto mask = dds::StatusMask::subscription_matched()
+                      << dds::StatusMask::requested_deadline_missed()
+                      << dds::StatusMask::requested_incompatible_qos()
+                      << dds::StatusMask::liveliness_changed() << dds::StatusMask::sample_lost()
+                      << dds::StatusMask::sample_rejected();
+    r_ = core_->subscriber->create_datareader(t, reader_qos(*core_->subscriber, qos), listener,
+                                              mask);
+    if (r_ == nullptr) throw BusError("Fast DDS: cannot create a reader on " + name);
+  }
+
   std::shared_ptr<Core> core_;
   dds::DataReader* r_ = nullptr;
 };
@@ -199,22 +234,24 @@ class FastParticipant final : public Participant {
   explicit FastParticipant(std::shared_ptr<Core> core) : core_(std::move(core)) {}
   Vendor vendor() const override { return Vendor::kFastDds; }
 
-  std::unique_ptr<RawWriter> make_writer(TopicId topic, const QosProfile& qos) override {
+  std::unique_ptr<RawWriter> make_writer(TopicId topic, const QosProfile& qos,
+                                         std::string_view name) override {
     switch (topic) {
 #define BLF_FAST_WRITER(Type, Name) \
   case TopicId::k##Type:            \
-    return std::make_unique<FastWriter<msg::Type>>(core_, topic, Name, qos);
+    return std::make_unique<FastWriter<msg::Type>>(core_, or_default(name, Name), qos);
       BLF_FOR_EACH_TOPIC(BLF_FAST_WRITER)
 #undef BLF_FAST_WRITER
     }
     throw BusError("Fast DDS: unknown topic id " + std::to_string(static_cast<int>(topic)));
   }
 
-  std::unique_ptr<RawReader> make_reader(TopicId topic, const QosProfile& qos) override {
+  std::unique_ptr<RawReader> make_reader(TopicId topic, const QosProfile& qos,
+                                         std::string_view name) override {
     switch (topic) {
 #define BLF_FAST_READER(Type, Name) \
   case TopicId::k##Type:            \
-    return std::make_unique<FastReader<msg::Type>>(core_, topic, Name, qos);
+    return std::make_unique<FastReader<msg::Type>>(core_, or_default(name, Name), qos);
       BLF_FOR_EACH_TOPIC(BLF_FAST_READER)
 #undef BLF_FAST_READER
     }
@@ -222,6 +259,9 @@ class FastParticipant final : public Participant {
   }
 
  private:
+  static std::string or_default(std::string_view name, const char* own) {
+    return name.empty() ? std::string(own) : std::string(name);
+  }
   std::shared_ptr<Core> core_;
 };
 
