@@ -23,15 +23,15 @@ target_link_libraries(blf_scenario PUBLIC blf_model blf_control PRIVATE yaml-cpp
 # The middleware seam. Services link blf_bus and see only bus/bus.hpp and blf::msg; each vendor
 # lives in its own folder and target, and only those targets see vendor or generated headers.
 add_library(blf_bus_fastdds STATIC bus/fastdds/participant.cpp $<TARGET_OBJECTS:blf_msgs_fastdds>)
-target_include_directories(blf_bus_fastdds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-                           SYSTEM PRIVATE ${BLF_GEN}/fastdds)
+target_include_directories(blf_bus_fastdds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(blf_bus_fastdds SYSTEM PRIVATE ${BLF_GEN}/fastdds)
 target_link_libraries(blf_bus_fastdds PUBLIC blf_msgs PRIVATE fastrtps fastcdr blf_warnings)
 add_dependencies(blf_bus_fastdds blf_msgs_fastdds)
 
 add_library(blf_bus_cyclonedds STATIC bus/cyclonedds/participant.cpp
                                       $<TARGET_OBJECTS:blf_msgs_cyclone>)
-target_include_directories(blf_bus_cyclonedds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-                           SYSTEM PRIVATE ${BLF_GEN}/cyclone)
+target_include_directories(blf_bus_cyclonedds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(blf_bus_cyclonedds SYSTEM PRIVATE ${BLF_GEN}/cyclone)
 target_link_libraries(blf_bus_cyclonedds PUBLIC blf_msgs PRIVATE CycloneDDS::ddsc blf_warnings)
 add_dependencies(blf_bus_cyclonedds blf_msgs_cyclone)
 
@@ -43,3 +43,12 @@ target_link_libraries(blf_bus PUBLIC blf_msgs PRIVATE blf_bus_fastdds blf_bus_cy
 add_library(blf_runtime runtime/signals.cpp runtime/loop_stats.cpp)
 target_include_directories(blf_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(blf_runtime PUBLIC nlohmann_json::nlohmann_json PRIVATE blf_warnings)
+
+# MCAP container (common/mcap): writer, strict reader, recovery. Files only; no DDS, no threads.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+add_library(blf_mcap
+  mcap/crc32.cpp mcap/records.cpp mcap/parse.cpp mcap/compression.cpp mcap/file_io.cpp
+  mcap/chunk.cpp mcap/mcap_writer.cpp mcap/mcap_reader.cpp mcap/reader_scan.cpp mcap/recover.cpp)
+target_include_directories(blf_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(blf_mcap PRIVATE PkgConfig::ZSTD blf_warnings)

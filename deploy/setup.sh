@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libspdlog-dev libfmt-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen cyclonedds-dev cyclonedds-tools
+  libzstd-dev clang libclang-rt-14-dev
   python3 python3-numpy python3-matplotlib python3-yaml docker-compose
 )
 
