@@ -51,26 +51,27 @@ struct Options {
   long count = 5000;
   long warmup = 500;
   double timeout_s = 30.0;
+  double match_timeout_s = 10.0;
   bus::TimingMode qos = bus::TimingMode::kLockstep;
 };
 
-[[noreturn]] void usage(const std::string& error) {
-  std::fprintf(stderr,
-               "blf_bus_latency: %s\n"
+[[noreturn]] void usage(const std::string& error, int code = 2) {
+  if (!error.empty()) std::fprintf(stderr, "blf_bus_latency: %s\n", error.c_str());
+  std::fprintf(code == 0 ? stdout : stderr,
                "usage: blf_bus_latency ping|pong [--vendor fastdds|cyclonedds] [--domain N]\n"
                "       [--rate-hz HZ (1000; 0 = next ping on each echo)] [--count N (5000)]\n"
-               "       [--warmup N (500)] [--timeout S (30)] [--qos lockstep|realtime]\n"
+               "       [--warmup N (500)] [--timeout S (30, whole run)]\n"
+               "       [--match-timeout S (10)] [--qos lockstep|realtime]\n"
                "QoS: that of VehicleState and RotorCommand in the given timing mode\n"
-               "(lockstep: reliable, keep-last 64; realtime: best effort, keep-last 1).\n",
-               error.c_str());
-  std::exit(2);
+               "(lockstep: reliable, keep-last 64; realtime: best effort, keep-last 1).\n");
+  std::exit(code);
 }
 
 Options parse(int argc, char** argv) {
   Options o;
   if (argc < 2) usage("missing role");
   o.role = argv[1];
-  if (o.role == "-h" || o.role == "--help") usage("help");
+  if (o.role == "-h" || o.role == "--help") usage("", 0);
   if (o.role != "ping" && o.role != "pong") usage("role must be ping or pong, not " + o.role);
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
@@ -89,6 +90,8 @@ Options parse(int argc, char** argv) {
         o.count = std::stol(v);
       } else if (a == "--warmup") {
         o.warmup = std::stol(v);
+      } else if (a == "--match-timeout") {
+        o.match_timeout_s = std::stod(v);
       } else if (a == "--timeout") {
         o.timeout_s = std::stod(v);
       } else if (a == "--qos") {
@@ -102,7 +105,9 @@ Options parse(int argc, char** argv) {
     }
   }
   if (o.rate_hz < 0 || o.rate_hz > 100000) usage("--rate-hz out of 0..100000");
-  if (o.count < 1 || o.warmup < 0 || o.timeout_s <= 0) usage("--count, --warmup or --timeout");
+  if (o.count < 1 || o.warmup < 0 || o.timeout_s <= 0 || o.match_timeout_s <= 0) {
+    usage("--count must be >= 1, --warmup >= 0, the timeouts > 0");
+  }
   return o;
 }
 
@@ -139,16 +144,17 @@ bool wait_matched(const W& w, const R& r, int64_t deadline_ns) {
   return false;
 }
 
-int run_pong(const Options& o, bus::Participant& p, const bus::TopicRates& rates) {
+int run_pong(const Options& o, bus::Participant& p, const bus::TopicRates& rates, int64_t t0) {
   bus::Reader<msg::VehicleState> in(p, bus::qos_for(bus::TopicId::kVehicleState, o.qos, rates));
   bus::Writer<msg::RotorCommand> out(p, bus::qos_for(bus::TopicId::kRotorCommand, o.qos, rates));
-  const int64_t t0 = runtime::monotonic_ns();
   const int64_t deadline = t0 + seconds_ns(o.timeout_s);
-  if (!wait_matched(out, in, deadline)) {
+  const int64_t match_deadline = std::min(deadline, t0 + seconds_ns(o.match_timeout_s));
+  if (!wait_matched(out, in, match_deadline)) {
     std::fprintf(stderr,
                  "blf_bus_latency pong: no ping matched within %.1f s on domain %d (%s); is ping "
                  "running with the same --domain, and the loopback DDS environment set?\n",
-                 o.timeout_s, o.domain, bus::vendor_name(o.vendor));
+                 static_cast<double>(match_deadline - t0) * 1e-9, o.domain,
+                 bus::vendor_name(o.vendor));
     return 1;
   }
   std::fprintf(stderr, "pong: matched after %.0f ms\n",
@@ -173,19 +179,20 @@ int run_pong(const Options& o, bus::Participant& p, const bus::TopicRates& rates
   return 1;
 }
 
-int run_ping(const Options& o, bus::Participant& p, const bus::TopicRates& rates) {
+int run_ping(const Options& o, bus::Participant& p, const bus::TopicRates& rates, int64_t t0) {
   bus::Writer<msg::VehicleState> out(p, bus::qos_for(bus::TopicId::kVehicleState, o.qos, rates));
   bus::Reader<msg::RotorCommand> in(p, bus::qos_for(bus::TopicId::kRotorCommand, o.qos, rates));
-  const int64_t t0 = runtime::monotonic_ns();
   const int64_t deadline = t0 + seconds_ns(o.timeout_s);
+  const int64_t match_deadline = std::min(deadline, t0 + seconds_ns(o.match_timeout_s));
   const auto fail = [&](const char* what) {
     std::fprintf(stderr,
                  "blf_bus_latency ping: %s within %.1f s on domain %d (%s); is pong running with "
                  "the same --domain, and the loopback DDS environment set?\n",
-                 what, o.timeout_s, o.domain, bus::vendor_name(o.vendor));
+                 what, static_cast<double>(match_deadline - t0) * 1e-9, o.domain,
+                 bus::vendor_name(o.vendor));
     return 1;
   };
-  if (!wait_matched(out, in, deadline)) return fail("no pong matched");
+  if (!wait_matched(out, in, match_deadline)) return fail("no pong matched");
   const int64_t matched_ns = runtime::monotonic_ns();
 
   // Probe every 20 ms until an echo proves both directions; the remote side may match later.
@@ -193,7 +200,7 @@ int run_ping(const Options& o, bus::Participant& p, const bus::TopicRates& rates
   msg::RotorCommand c;
   s.stamp.sim_step = kProbe;
   bool echoed = false;
-  while (!echoed && !runtime::stop_requested() && runtime::monotonic_ns() < deadline) {
+  while (!echoed && !runtime::stop_requested() && runtime::monotonic_ns() < match_deadline) {
     s.stamp.state_wall_time_ns = runtime::monotonic_ns();
     out.write(s);
     if (in.wait(std::chrono::milliseconds(20))) {
@@ -316,6 +323,7 @@ int run_ping(const Options& o, bus::Participant& p, const bus::TopicRates& rates
 int main(int argc, char** argv) {
   const Options o = parse(argc, argv);
   runtime::install_stop_handlers();
+  const int64_t t0 = runtime::monotonic_ns();  // match times count from participant creation
   try {
     auto p = bus::make_participant(
         o.vendor, {o.domain, "blf_bus_latency_" + o.role}, [](const bus::Event& e) {
@@ -324,7 +332,7 @@ int main(int argc, char** argv) {
           }
         });
     const bus::TopicRates rates;
-    return o.role == "ping" ? run_ping(o, *p, rates) : run_pong(o, *p, rates);
+    return o.role == "ping" ? run_ping(o, *p, rates, t0) : run_pong(o, *p, rates, t0);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "blf_bus_latency %s: %s\n", o.role.c_str(), e.what());
     return 3;
