@@ -46,7 +46,7 @@ def parse_args(argv):
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="scenario override passed to every service (repeatable)")
     p.add_argument("--only", default=",".join(SERVICES),
-                   help="comma list of services to start (the plant still waits for all five)")
+                   help="comma list of services to start (the plant still waits for all of them)")
     p.add_argument("--domain", type=int, default=int(os.environ.get("BLF_DDS_DOMAIN", "0")),
                    help="DDS domain id (default $BLF_DDS_DOMAIN or 0)")
     p.add_argument("--ready-timeout", type=float, default=30.0,
@@ -57,23 +57,28 @@ def parse_args(argv):
                    help="folder with the service executables")
     p.add_argument("--kill", action="append", default=[], metavar="SERVICE:SECONDS",
                    help="fault test: SIGKILL SERVICE this many seconds after all are ready")
+    p.add_argument("--record", action="store_true",
+                   help="also start the recorder: every topic into <out>/recording.mcap")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     a = p.parse_args(argv)
-    a.vendors = {s: a.vendor for s in SERVICES}
+    a.services = SERVICES + (["recorder"] if a.record else [])
+    a.vendors = {s: a.vendor for s in a.services}
     for item in a.vendor_of:
         svc, _, vendor = item.partition("=")
-        if svc not in SERVICES or vendor not in VENDORS:
+        if svc not in a.services or vendor not in VENDORS:
             p.error(f"--vendor-of {item}: expected SERVICE=VENDOR with SERVICE in "
                     f"{', '.join(SERVICES)} and VENDOR in {', '.join(VENDORS)}")
         a.vendors[svc] = vendor
     a.only = [s for s in a.only.split(",") if s]
+    if a.record and "recorder" not in a.only:
+        a.only.append("recorder")
     for s in a.only:
-        if s not in SERVICES:
+        if s not in a.services:
             p.error(f"--only: unknown service {s}")
     a.kills = []
     for item in a.kill:
         svc, _, secs = item.partition(":")
-        if svc not in SERVICES:
+        if svc not in a.services:
             p.error(f"--kill {item}: unknown service {svc}")
         a.kills.append((svc, float(secs)))
     return a
@@ -109,6 +114,10 @@ class Launcher:
                 self.a.vendors[name], "--input-timeout", str(self.a.input_timeout)]
         for s in self.a.set:
             args += ["--set", s]
+        if name == "plant_sim":
+            args += ["--expect", ",".join(n for n in self.a.services if n != "plant_sim")]
+        if self.a.record and name != "recorder":
+            args += ["--recorded"]
         return args
 
     def validate(self):
@@ -157,7 +166,7 @@ class Launcher:
     def wait_ready(self):
         deadline = time.monotonic() + self.a.ready_timeout
         while time.monotonic() < deadline and not self.interrupted:
-            missing = [n for n in SERVICES if not (self.out / "ready" / n).exists()]
+            missing = [n for n in self.a.services if not (self.out / "ready" / n).exists()]
             if not missing:
                 return 0
             d = self.died()
@@ -168,7 +177,7 @@ class Launcher:
             time.sleep(0.05)
         if self.interrupted:
             return 130
-        missing = [n for n in SERVICES if not (self.out / "ready" / n).exists()]
+        missing = [n for n in self.a.services if not (self.out / "ready" / n).exists()]
         absent = [n for n in missing if n not in self.procs]
         waiting = [n for n in missing if n in self.procs]
         parts = []
@@ -274,7 +283,7 @@ class Launcher:
         merged["deployment"] = {"mode": self.a.mode, "vendors": self.a.vendors,
                                 "launcher_exit_code": rc}
         merged["services"] = {}
-        for name in SERVICES:
+        for name in self.a.services:
             f = self.out / f"{name}.json"
             if f.exists():
                 merged["services"][name] = json.loads(f.read_text())

@@ -47,7 +47,8 @@ def die(msg):
 
 
 def read_csv(path, what):
-    """Columns of a numeric CSV as {name: array}; `a[0]` names become `a_0`; inf becomes nan."""
+    """Columns of a numeric CSV as {name: array}; `a[0]` names become `a_0`, `stamp.x` becomes `x`
+    (blf_rec export names); inf becomes nan."""
     try:
         with open(path, newline="") as f:
             rows = [r for r in csv.reader(f) if r]
@@ -55,7 +56,7 @@ def read_csv(path, what):
         die(f"cannot read {what} {path}: {e.strerror}")
     if len(rows) < 3:
         die(f"{what} {path}: needs a header and at least two rows (has {len(rows)} lines)")
-    head = [re.sub(r"\[(\d+)\]", r"_\1", h.strip()) for h in rows[0]]
+    head = [re.sub(r"^stamp\.", "", re.sub(r"\[(\d+)\]", r"_\1", h.strip())) for h in rows[0]]
     bad = [n for n, r in enumerate(rows[1:], 2) if len(r) != len(head)]
     if bad:
         die(f"{what} {path}: row {bad[0]} has {len(rows[bad[0] - 1])} cells, header {len(head)}")

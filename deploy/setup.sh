@@ -2,6 +2,7 @@
 # Installs every build and test dependency from Debian's packages. Idempotent:
 # packages already present are skipped by apt-get, and a second run changes nothing.
 set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
 
 packages=(
   build-essential cmake ninja-build ccache pkg-config clang-format
@@ -11,6 +12,12 @@ packages=(
   libzstd-dev clang libclang-rt-14-dev
   python3 python3-numpy python3-matplotlib python3-yaml docker-compose
 )
+# Node.js + npm for tests/mcap_check (the recordings checked with Foxglove's own JS readers).
+# Debian's nodejs (18) and npm only when there is no `node` (or no `npm`) at all: on the
+# development machine node 20 and its bundled npm come from NodeSource's `nodejs` package, which
+# provides and conflicts with `npm`, so installing Debian's npm would remove it.
+command -v node >/dev/null 2>&1 || packages+=(nodejs)
+command -v npm >/dev/null 2>&1 || packages+=(npm)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -19,11 +26,23 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#packages[@]} packages present"
-  exit 0
+else
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  echo "setup: installing ${missing[*]}"
+  $SUDO apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
-SUDO=""
-[ "$(id -u)" -eq 0 ] || SUDO="sudo"
-echo "setup: installing ${missing[*]}"
-$SUDO apt-get update -q
-DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+# The JS packages of tests/mcap_check, exactly as locked (npm ci), as the invoking user. Only when
+# node_modules is missing or older than package-lock.json (npm ci writes
+# node_modules/.package-lock.json last, so its absence also means an unfinished install).
+# No install scripts: none of the locked packages needs one.
+mcap_check="$root/tests/mcap_check"
+if [ ! -f "$mcap_check/node_modules/.package-lock.json" ] ||
+   [ "$mcap_check/package-lock.json" -nt "$mcap_check/node_modules/.package-lock.json" ]; then
+  echo "setup: npm ci in tests/mcap_check"
+  npm ci --prefix "$mcap_check" --ignore-scripts --no-audit --no-fund
+else
+  echo "setup: tests/mcap_check node_modules up to date"
+fi

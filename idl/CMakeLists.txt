@@ -10,7 +10,8 @@ find_program(IDLC idlc REQUIRED)
 set(BLF_IDL ${CMAKE_CURRENT_SOURCE_DIR}/blf_msgs.idl)
 
 set(BLF_BINDINGS ${BLF_GEN}/bindings/messages.hpp ${BLF_GEN}/bindings/fastdds_convert.hpp
-                 ${BLF_GEN}/bindings/cyclone_convert.hpp)
+                 ${BLF_GEN}/bindings/cyclone_convert.hpp ${BLF_GEN}/bindings/idl_text.hpp
+                 ${BLF_GEN}/bindings/cdr_codec.hpp)
 add_custom_command(
   OUTPUT ${BLF_BINDINGS}
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/gen_bindings.py ${BLF_IDL}
@@ -38,7 +39,7 @@ add_custom_command(
 add_custom_target(blf_msgs_gen DEPENDS ${BLF_BINDINGS})
 # The plain message structs: what services include.
 add_library(blf_msgs INTERFACE)
-target_include_directories(blf_msgs INTERFACE ${BLF_GEN}/bindings)
+target_include_directories(blf_msgs INTERFACE ${BLF_GEN}/bindings ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(blf_msgs blf_msgs_gen)
 
 # Vendor type support, compiled without the project's warning flags (generated code).

@@ -16,3 +16,9 @@ foreach(svc plant_sim perception position_control attitude_control mixer)
   add_executable(${svc} ${svc}/main.cpp)
   target_link_libraries(${svc} PRIVATE blf_service blf_warnings)
 endforeach()
+
+add_executable(recorder recorder/main.cpp)
+target_link_libraries(recorder PRIVATE blf_service blf_mcap blf_warnings)
+
+add_executable(blf_rec blf_rec/main.cpp)
+target_link_libraries(blf_rec PRIVATE blf_service blf_mcap CLI11::CLI11 blf_warnings)

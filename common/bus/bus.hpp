@@ -7,9 +7,11 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "bus/qos.hpp"
 #include "messages.hpp"
@@ -99,6 +101,34 @@ struct ParticipantOptions {
 // A participant reports kTypeMismatch once per remote endpoint (and local type) that uses a
 // topic name this participant has had an endpoint on with a different type name; such endpoints
 // never match, so no sample crosses.
+// A sample as it crossed the wire, for recording and replay: the serialized payload exactly as
+// received, starting with its 4-byte encapsulation header (XCDR1 little endian: 00 01 00 00).
+struct CdrSample {
+  std::vector<std::uint8_t> bytes;
+  std::int64_t source_time_ns = 0;     // the writer's source timestamp (CLOCK_REALTIME) [ns]
+  std::int64_t reception_time_ns = 0;  // CLOCK_REALTIME when taken by this reader [ns]
+};
+
+// Recording: takes samples as raw CDR, and also decodes them into the topic's blf::msg struct
+// (so a recorder can check per-writer sequence numbers without a second subscription).
+class RawCdrReader {
+ public:
+  virtual ~RawCdrReader() = default;
+  // Takes the oldest unread sample; `msg`, if not null, receives the decoded struct.
+  virtual bool take(CdrSample& sample, void* msg) = 0;
+  virtual bool wait(std::chrono::nanoseconds timeout) = 0;
+  virtual int matched_writers() const = 0;
+};
+
+// Replay: publishes recorded CDR payloads unchanged on the topic.
+class RawCdrWriter {
+ public:
+  virtual ~RawCdrWriter() = default;
+  // Throws BusError if the payload does not deserialize as the topic's type.
+  virtual void write(std::span<const std::uint8_t> cdr) = 0;
+  virtual int matched_readers() const = 0;
+};
+
 class Participant {
  public:
   virtual ~Participant() = default;
@@ -111,6 +141,8 @@ class Participant {
                                                  std::string_view topic_name = {}) = 0;
   virtual std::unique_ptr<RawReader> make_reader(TopicId topic, const QosProfile& qos,
                                                  std::string_view topic_name = {}) = 0;
+  virtual std::unique_ptr<RawCdrReader> make_cdr_reader(TopicId topic, const QosProfile& qos) = 0;
+  virtual std::unique_ptr<RawCdrWriter> make_cdr_writer(TopicId topic, const QosProfile& qos) = 0;
 };
 
 // Creates a participant of the given vendor pinned to loopback by its shipped configuration

@@ -15,8 +15,9 @@ nanoseconds periods(double hz, double n) {
 
 // Lockstep: every sample matters (the consumer waits for the one due), so reliable with a
 // history deep enough to cover how far a consumer can lag: at most one perception period
-// (20 plant steps at the defaults) plus margin.
-constexpr int kLockstepDepth = 64;
+// (20 plant steps at the defaults), and a recorder stalled for a chunk write: 1024 samples are
+// 0.3-0.7 s of lockstep traffic.
+constexpr int kLockstepDepth = 1024;
 constexpr auto kLease = std::chrono::seconds(2);
 
 }  // namespace

@@ -29,6 +29,10 @@ void FileSink::write(ByteSpan bytes) {
   offset_ += bytes.size();
 }
 
+void FileSink::flush() {
+  if (std::fflush(f_) != 0) fail("cannot flush");
+}
+
 void FileSink::sync() {
   if (f_ == nullptr) return;
   if (std::fflush(f_) != 0) fail("cannot flush");

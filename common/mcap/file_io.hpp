@@ -22,7 +22,9 @@ class FileSink {
   std::uint64_t offset() const { return offset_; }
   // CRC-32 of every byte written so far.
   std::uint32_t crc() const { return crc_.value(); }
-  // fflush, then fsync: what was written survives the process being killed.
+  // fflush: what was written survives the process being killed (the kernel holds it).
+  void flush();
+  // flush, then fsync: it also survives a crash of the machine.
   void sync();
   // sync() and fclose(); McapError if anything failed.
   void close();

@@ -154,10 +154,14 @@ void McapWriter::close_chunk() {
   chunk_index_.clear();
 }
 
-void McapWriter::flush() {
+void McapWriter::flush(bool durable) {
   require_open("flush");
   close_chunk();
-  sink_->sync();
+  if (durable) {
+    sink_->sync();
+  } else {
+    sink_->flush();
+  }
 }
 
 void McapWriter::close() {

@@ -54,9 +54,10 @@ class McapWriter {
   void write_message(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time_ns,
                      std::uint64_t publish_time_ns, std::span<const std::uint8_t> data);
 
-  // Closes the current chunk (if it holds anything), then fflush and fsync: after this returns,
-  // a killed process loses nothing written so far.
-  void flush();
+  // Closes the current chunk (if it holds anything) and fflush-es: after this returns, a killed
+  // process loses nothing written so far. `durable` also fsyncs, so that a crash of the machine
+  // loses nothing either; that can stall for tens of milliseconds.
+  void flush(bool durable = true);
   // Closes the current chunk, writes Data End, summary, Footer and magic; fsyncs and closes.
   void close();
 

@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
     s.wait_for(
         [&] {
           return state_in->matched_writers() > 0 && sp_in->matched_writers() > 0 &&
-                 out->matched_readers() > 0;
+                 out->matched_readers() > s.recorder_readers();
         },
         "plant_sim (VehicleState), position_control (AttitudeSetpoint) and mixer (ThrustTorque)");
     s.mark_ready();

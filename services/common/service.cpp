@@ -79,6 +79,7 @@ Service::Service(ServiceId id, int argc, char** argv,
   app.add_option("--vehicle-id", vehicle_id_, "Vehicle id (topic key)")->capture_default_str();
   app.add_option("--input-timeout", input_timeout_s_, "Lockstep: max wait for an input [s]")
       ->capture_default_str();
+  app.add_flag("--recorded", recorded_, "The recorder runs: writers also wait for its readers");
   bool validate_only = false;
   app.add_flag("--validate", validate_only, "Load and check the scenario, then exit");
   if (add_options) add_options(app);

@@ -87,6 +87,9 @@ class Service {
   std::uint32_t vehicle_id() const { return vehicle_id_; }
   const std::filesystem::path& out_dir() const { return out_dir_; }
   double input_timeout_s() const { return input_timeout_s_; }
+  // Readers each writer must match beyond its consumers before the run starts: 1 when the
+  // recorder records this run (--recorded), so that it misses no sample from step 0.
+  int recorder_readers() const { return recorded_ ? 1 : 0; }
   bus::Participant& participant() { return *participant_; }
   bus::QosProfile qos(bus::TopicId topic) const;
   EventCounters& events() { return *events_; }
@@ -127,6 +130,7 @@ class Service {
   std::uint32_t vehicle_id_ = 0;
   int domain_id_ = 0;
   double input_timeout_s_ = 20.0;
+  bool recorded_ = false;
   std::filesystem::path out_dir_;
   std::unique_ptr<EventCounters> events_;
   std::unique_ptr<bus::Participant> participant_;

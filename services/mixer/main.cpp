@@ -14,8 +14,9 @@ int main(int argc, char** argv) {
     const MixerStage stage(s.scenario());
     auto in = s.reader<msg::ThrustTorque>();
     auto out = s.writer<msg::RotorCommand>();
-    s.wait_for([&] { return in->matched_writers() > 0 && out->matched_readers() > 0; },
-               "attitude_control (ThrustTorque) and plant_sim (RotorCommand)");
+    s.wait_for(
+        [&] { return in->matched_writers() > 0 && out->matched_readers() > s.recorder_readers(); },
+        "attitude_control (ThrustTorque) and plant_sim (RotorCommand)");
     s.mark_ready();
     runtime::Samples input_age;
     long saturated = 0, handled = 0;

@@ -20,8 +20,11 @@ int main(int argc, char** argv) {
     auto truth_in = s.reader<msg::ObstacleTruth>();
     auto out = s.writer<msg::ObstacleTrack>();
     if (!sc.obstacles.empty()) {
-      s.wait_for([&] { return truth_in->matched_writers() > 0 && out->matched_readers() > 0; },
-                 "plant_sim (ObstacleTruth) and position_control (ObstacleTrack)");
+      s.wait_for(
+          [&] {
+            return truth_in->matched_writers() > 0 && out->matched_readers() > s.recorder_readers();
+          },
+          "plant_sim (ObstacleTruth) and position_control (ObstacleTrack)");
     }
     s.mark_ready();
 

@@ -79,6 +79,23 @@ int main(int argc, char** argv) {
           return true;
         },
         "services to be ready: " + expect);
+    // Every reader must be matched from this side too (discovery is not symmetric in time), so
+    // that no consumer, and not the recorder, misses step 0.
+    const auto expected = [&](std::initializer_list<const char*> names) {
+      int n = 0;
+      for (const char* name : names) n += ready.count(name) ? 1 : 0;
+      return n;
+    };
+    s.wait_for(
+        [&] {
+          return state_out->matched_readers() >=
+                     expected({"position_control", "attitude_control", "recorder"}) &&
+                 (sc.obstacles.empty() ||
+                  truth_out->matched_readers() >= expected({"perception", "recorder"})) &&
+                 goal_out->matched_readers() >= expected({"position_control", "recorder"}) &&
+                 cmd_in->matched_writers() >= expected({"mixer"});
+        },
+        "plant_sim's writers to match every reader");
     s.mark_ready();
     s.set_state(svc::ServiceState::kRunning);
 

@@ -50,7 +50,8 @@ int main(int argc, char** argv) {
         [&] {
           return state_in->matched_writers() > 0 && goal_in->matched_writers() > 0 &&
                  (!need_tracks || tracks_in->matched_writers() > 0) &&
-                 sp_out->matched_readers() > 0;
+                 sp_out->matched_readers() > s.recorder_readers() &&
+                 diag_out->matched_readers() >= s.recorder_readers();
         },
         "plant_sim (VehicleState, NavigationGoal), perception (ObstacleTrack) and "
         "attitude_control (AttitudeSetpoint)");

@@ -1,8 +1,7 @@
 // Cyclone DDS backend of the bus seam, on the C API (Debian ships no Cyclone C++ binding).
 //
-// One typed writer/reader class per topic, over the plain struct blf::msg::T and the idlc C
-// struct blf_msgs_T. All topic types are fixed-size, so samples live on the stack and
-// dds_write/dds_take copy straight from/into them.
+// QoS mapping and the typed endpoints: endpoints.hpp; the raw CDR endpoints (recording and
+// replay): cdr_endpoints.hpp.
 //
 // Threading: Cyclone calls the listeners from its own threads (receive, timed-event); the
 // EventHandler is documented as thread-safe and non-blocking. A reader is used by one thread.
@@ -11,7 +10,6 @@
 
 #include <dds/dds.h>
 
-#include <algorithm>
 #include <cctype>
 #include <cstdlib>
 #include <fstream>
@@ -20,199 +18,20 @@
 #include <string_view>
 #include <utility>
 
+#include "bus/cyclonedds/cdr_endpoints.hpp"
 #include "bus/cyclonedds/discovery.hpp"
+#include "bus/cyclonedds/endpoints.hpp"
 #include "bus/cyclonedds/status.hpp"
 #include "cyclone_convert.hpp"
 
 namespace blf::bus {
 namespace {
 
-using cyclonedds::ListenerCtx;
-using Clock = std::chrono::steady_clock;
-
-[[noreturn]] void fail(const std::string& what, const char* topic, dds_return_t rc) {
-  throw BusError(std::string("cyclonedds: ") + what + " '" + topic + "': " + dds_strretcode(rc));
-}
-
-struct QosDeleter {
-  void operator()(dds_qos_t* q) const { dds_delete_qos(q); }
-};
-using QosPtr = std::unique_ptr<dds_qos_t, QosDeleter>;
-
-// QosProfile -> Cyclone QoS. Writers and readers get the same policies, so a pair built from
-// the same profile always matches (and matches a Fast DDS endpoint built from it too).
-QosPtr make_qos(const QosProfile& p, bool writer) {
-  QosPtr q(dds_create_qos());
-  const int depth = std::max(1, p.history_depth);
-  if (p.reliable) {
-    // A reliable writer blocks at most this long when its unacknowledged data exceeds Cyclone's
-    // writer-history watermark, then dds_write fails (thrown as BusError).
-    dds_qset_reliability(q.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
-  } else {
-    dds_qset_reliability(q.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
-  }
-  dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, depth);
-  if (p.transient_local) {
-    dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
-    // Without this Cyclone keeps 1 sample per instance for late joiners (NOTES §3; checked: a
-    // depth-5 late joiner got 1 sample without it, the last 5 with it). Keep the history depth.
-    if (writer) {
-      dds_qset_durability_service(q.get(), 0, DDS_HISTORY_KEEP_LAST, depth, DDS_LENGTH_UNLIMITED,
-                                  DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
-    }
-  } else {
-    dds_qset_durability(q.get(), DDS_DURABILITY_VOLATILE);
-  }
-  if (p.deadline) dds_qset_deadline(q.get(), p.deadline->count());
-  dds_qset_liveliness(q.get(), DDS_LIVELINESS_AUTOMATIC,
-                      p.liveliness_lease ? p.liveliness_lease->count() : DDS_INFINITY);
-  // 0.10 already writes XCDR1 for final types; pinned so that a change of default cannot
-  // silently break Fast DDS 2.9 interop (a Cyclone XCDR2 writer does not match it).
-  const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
-  dds_qset_data_representation(q.get(), 1, &xcdr1);
-  // Deleting a writer unregisters its instances but does not dispose them: dispose does not
-  // carry across vendors (NOTES §3), and no service uses it.
-  if (writer) dds_qset_writer_data_lifecycle(q.get(), false);
-  return q;
-}
-
-// Topic entity owned by one endpoint (Cyclone allows several per name and participant).
-dds_entity_t make_topic(dds_entity_t pp, const dds_topic_descriptor_t& desc, const char* name) {
-  const dds_entity_t t = dds_create_topic(pp, &desc, name, nullptr, nullptr);
-  if (t < 0) fail("cannot create topic", name, t);
-  return t;
-}
-
-template <class T, class V>
-class CycWriter final : public RawWriter {
- public:
-  CycWriter(dds_entity_t pp, const std::string& name, const QosProfile& p, const EventHandlerPtr& h)
-      : ctx_{name, h} {
-    topic_ = make_topic(pp, cyclone::descriptor(static_cast<const T*>(nullptr)), name.c_str());
-    const QosPtr q = make_qos(p, true);
-    const ListenerPtr l = cyclonedds::make_writer_listener(&ctx_);
-    writer_ = dds_create_writer(pp, topic_, q.get(), l.get());
-    if (writer_ < 0) {
-      dds_delete(topic_);
-      fail("cannot create writer", name.c_str(), writer_);
-    }
-  }
-  CycWriter(const CycWriter&) = delete;
-  CycWriter& operator=(const CycWriter&) = delete;
-  // Errors are ignored: the participant may already have deleted these (it owns them too).
-  ~CycWriter() override {
-    dds_delete(writer_);
-    dds_delete(topic_);
-  }
-
-  void write(const void* msg) override {
-    V v{};
-    cyclone::to_vendor(*static_cast<const T*>(msg), v);
-    const dds_return_t rc = dds_write(writer_, &v);
-    if (rc != DDS_RETCODE_OK) fail("write failed on", ctx_.topic.c_str(), rc);
-  }
-
-  int matched_readers() const override {
-    dds_publication_matched_status_t st{};
-    if (dds_get_publication_matched_status(writer_, &st) != DDS_RETCODE_OK) return 0;
-    return static_cast<int>(st.current_count);
-  }
-
- private:
-  ListenerCtx ctx_;  // listener argument: outlives writer_ (deleted first)
-  dds_entity_t topic_ = 0;
-  dds_entity_t writer_ = 0;
-};
-
-template <class T, class V>
-class CycReader final : public RawReader {
- public:
-  CycReader(dds_entity_t pp, const std::string& name, const QosProfile& p, const EventHandlerPtr& h)
-      : ctx_{name, h} {
-    topic_ = make_topic(pp, cyclone::descriptor(static_cast<const T*>(nullptr)), name.c_str());
-    const QosPtr q = make_qos(p, false);
-    const ListenerPtr l = cyclonedds::make_reader_listener(&ctx_);
-    reader_ = dds_create_reader(pp, topic_, q.get(), l.get());
-    if (reader_ < 0) {
-      const dds_return_t rc = reader_;
-      dds_delete(topic_);
-      fail("cannot create reader", name.c_str(), rc);
-    }
-    // wait(): a waitset on a read condition over unread samples. Samples taken are removed,
-    // so every sample in the cache is unread and one already waiting triggers it at once.
-    const dds_entity_t cond = dds_create_readcondition(
-        reader_, DDS_NOT_READ_SAMPLE_STATE | DDS_ANY_VIEW_STATE | DDS_ANY_INSTANCE_STATE);
-    waitset_ = cond < 0 ? cond : dds_create_waitset(pp);
-    const dds_return_t rc = waitset_ < 0 ? waitset_ : dds_waitset_attach(waitset_, cond, 0);
-    if (rc < 0) {
-      dds_delete(waitset_);
-      dds_delete(reader_);  // deletes the read condition too
-      dds_delete(topic_);
-      fail("cannot create waitset for", name.c_str(), rc);
-    }
-  }
-  CycReader(const CycReader&) = delete;
-  CycReader& operator=(const CycReader&) = delete;
-  ~CycReader() override {
-    dds_delete(waitset_);
-    dds_delete(reader_);
-    dds_delete(topic_);
-  }
-
-  bool take(void* msg) override {
-    if (!pending_ && !take_valid()) return false;
-    pending_ = false;
-    cyclone::from_vendor(sample_, *static_cast<T*>(msg));
-    return true;
-  }
-
-  // A sample found here is kept in sample_ for the next take(), so that "available" means a
-  // valid sample (dispose/unregister notifications are dropped) and nothing is read twice.
-  bool wait(std::chrono::nanoseconds timeout) override {
-    if (pending_) return true;
-    const auto start = Clock::now();
-    const auto end =
-        timeout > Clock::time_point::max() - start ? Clock::time_point::max() : start + timeout;
-    for (;;) {
-      if (take_valid()) return pending_ = true;
-      const auto left = end - Clock::now();
-      if (left <= Clock::duration::zero()) return false;
-      const dds_duration_t t =
-          end == Clock::time_point::max()
-              ? DDS_INFINITY
-              : std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
-      const dds_return_t rc = dds_waitset_wait(waitset_, nullptr, 0, t);
-      if (rc < 0) fail("waitset failed on", ctx_.topic.c_str(), rc);
-    }
-  }
-
-  int matched_writers() const override {
-    dds_subscription_matched_status_t st{};
-    if (dds_get_subscription_matched_status(reader_, &st) != DDS_RETCODE_OK) return 0;
-    return static_cast<int>(st.current_count);
-  }
-
- private:
-  // Takes samples one at a time (oldest first within an instance) until a valid one lands in
-  // sample_; false when none is left.
-  bool take_valid() {
-    for (;;) {
-      void* buf[1] = {&sample_};
-      dds_sample_info_t info{};
-      const dds_return_t n = dds_take(reader_, buf, &info, 1, 1);
-      if (n < 0) fail("take failed on", ctx_.topic.c_str(), n);
-      if (n == 0) return false;
-      if (info.valid_data) return true;
-    }
-  }
-
-  ListenerCtx ctx_;
-  dds_entity_t topic_ = 0;
-  dds_entity_t reader_ = 0;
-  dds_entity_t waitset_ = 0;
-  V sample_{};
-  bool pending_ = false;
-};
+using cyclonedds::CycCdrReader;
+using cyclonedds::CycCdrWriter;
+using cyclonedds::CycReader;
+using cyclonedds::CycWriter;
+using cyclonedds::QosPtr;
 
 // The configuration text $CYCLONEDDS_URI names: a comma-separated list of files (file://PATH
 // or PATH) and inline XML fragments, as Cyclone accepts it.
@@ -338,6 +157,28 @@ class CycParticipant final : public Participant {
     return endpoint<CycReader<msg::Type, blf_msgs_##Type>, msg::Type>(name, Name, qos);
       BLF_FOR_EACH_TOPIC(BLF_CYC_READER)
 #undef BLF_CYC_READER
+    }
+    throw BusError("cyclonedds: unknown topic id " + std::to_string(static_cast<int>(topic)));
+  }
+
+  std::unique_ptr<RawCdrReader> make_cdr_reader(TopicId topic, const QosProfile& qos) override {
+    switch (topic) {
+#define BLF_CYC_CDR_READER(Type, Name) \
+  case TopicId::k##Type:               \
+    return endpoint<CycCdrReader<msg::Type, blf_msgs_##Type>, msg::Type>({}, Name, qos);
+      BLF_FOR_EACH_TOPIC(BLF_CYC_CDR_READER)
+#undef BLF_CYC_CDR_READER
+    }
+    throw BusError("cyclonedds: unknown topic id " + std::to_string(static_cast<int>(topic)));
+  }
+
+  std::unique_ptr<RawCdrWriter> make_cdr_writer(TopicId topic, const QosProfile& qos) override {
+    switch (topic) {
+#define BLF_CYC_CDR_WRITER(Type, Name) \
+  case TopicId::k##Type:               \
+    return endpoint<CycCdrWriter<msg::Type, blf_msgs_##Type>, msg::Type>({}, Name, qos);
+      BLF_FOR_EACH_TOPIC(BLF_CYC_CDR_WRITER)
+#undef BLF_CYC_CDR_WRITER
     }
     throw BusError("cyclonedds: unknown topic id " + std::to_string(static_cast<int>(topic)));
   }

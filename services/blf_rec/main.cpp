@@ -1,0 +1,325 @@
+// blf_rec: the command-line tool for recordings.
+//   info FILE                     topics, types, counts, rates and duration
+//   export FILE --out DIR         one CSV per topic, one column per field
+//   replay FILE [options]         republish onto either vendor, original timing or as fast as
+//                                 possible, optionally some topics or a time range
+//   recover DAMAGED OUT           rebuild a complete file from a truncated one
+// A truncated, corrupt or foreign file is a clear error (exit 2), never a crash.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "bus/bus.hpp"
+#include "cdr_codec.hpp"
+#include "common/service.hpp"
+#include "idl_text.hpp"
+#include "mcap/mcap_reader.hpp"
+#include "mcap/recover.hpp"
+#include "runtime/clock.hpp"
+#include "runtime/signals.hpp"
+
+using namespace blf;
+
+namespace {
+
+std::set<std::string> split(const std::string& csv) {
+  std::set<std::string> out;
+  std::stringstream ss(csv);
+  for (std::string t; std::getline(ss, t, ',');) {
+    if (!t.empty()) out.insert(t);
+  }
+  return out;
+}
+
+int info(const std::string& file) {
+  mcap::McapReader r(file);
+  const mcap::ScanResult s = r.scan();
+  const double span =
+      s.message_count ? static_cast<double>(s.message_end_time - s.message_start_time) * 1e-9 : 0.0;
+  std::printf("%s: %llu messages in %u chunks, %.3f s, library '%s'\n", file.c_str(),
+              static_cast<unsigned long long>(s.message_count), s.chunk_count, span,
+              r.header().library.c_str());
+  std::printf("%-24s %-36s %10s %10s\n", "topic", "type", "messages", "rate[Hz]");
+  for (const auto& [id, ch] : r.channels()) {
+    const auto it = s.channel_message_counts.find(id);
+    const std::uint64_t n = it == s.channel_message_counts.end() ? 0 : it->second;
+    const auto schema = r.schemas().find(ch.schema_id);
+    std::printf("%-24s %-36s %10llu %10.1f\n", ch.topic.c_str(),
+                schema == r.schemas().end() ? "-" : schema->second.name.c_str(),
+                static_cast<unsigned long long>(n), span > 0 ? static_cast<double>(n) / span : 0.0);
+  }
+  return 0;
+}
+
+// Per schema name: CSV header and row writers for its blf::msg type.
+struct Codec {
+  std::function<void(std::ostream&)> header;
+  std::function<void(std::span<const std::uint8_t>, std::ostream&)> row;
+};
+
+std::map<std::string, Codec> codecs() {
+  std::map<std::string, Codec> c;
+#define BLF_CODEC(Type, TypeName)                                                     \
+  c[TypeName] = {[](std::ostream& o) {                                                \
+                   std::vector<std::string> cols;                                     \
+                   msg::csv_header(static_cast<const msg::Type*>(nullptr), "", cols); \
+                   o << "log_time_ns,publish_time_ns";                                \
+                   for (const auto& col : cols) o << ',' << col;                      \
+                   o << '\n';                                                         \
+                 },                                                                   \
+                 [](std::span<const std::uint8_t> data, std::ostream& o) {            \
+                   msg::Type m;                                                       \
+                   msg::CdrReader rd(data);                                           \
+                   msg::decode(rd, m);                                                \
+                   msg::csv_row(m, o);                                                \
+                 }};
+  BLF_FOR_EACH_TOPIC_TYPE_NAME(BLF_CODEC)
+#undef BLF_CODEC
+  return c;
+}
+
+int export_csv(const std::string& file, const std::string& out, const std::string& topics) {
+  mcap::McapReader r(file);
+  const auto wanted = split(topics);
+  const auto all = codecs();
+  std::filesystem::create_directories(out);
+  std::map<std::uint16_t, std::pair<std::unique_ptr<std::ofstream>, const Codec*>> sinks;
+  for (const auto& [id, ch] : r.channels()) {
+    if (!wanted.empty() && !wanted.count(ch.topic)) continue;
+    const auto schema = r.schemas().find(ch.schema_id);
+    const auto codec = schema == r.schemas().end() ? all.end() : all.find(schema->second.name);
+    if (codec == all.end() || ch.message_encoding != "cdr") {
+      std::fprintf(stderr, "export: skipping %s (no decoder for its schema)\n", ch.topic.c_str());
+      continue;
+    }
+    auto f = std::make_unique<std::ofstream>(std::filesystem::path(out) / (ch.topic + ".csv"));
+    f->precision(17);
+    codec->second.header(*f);
+    sinks[id] = {std::move(f), &codec->second};
+  }
+  std::uint64_t rows = 0;
+  r.scan([&](const mcap::Message& m) {
+    const auto it = sinks.find(m.channel_id);
+    if (it == sinks.end()) return;
+    std::ostream& o = *it->second.first;
+    o << m.log_time << ',' << m.publish_time;
+    it->second.second->row(m.data, o);
+    o << '\n';
+    ++rows;
+  });
+  std::printf("exported %llu rows of %zu topics into %s\n", static_cast<unsigned long long>(rows),
+              sinks.size(), out.c_str());
+  return 0;
+}
+
+int recover_file(const std::string& in, const std::string& out) {
+  const mcap::Recovery rec = mcap::recover(in, out);
+  std::printf("recovered %llu messages in %u chunks into %s; dropped %llu bytes (%s)\n",
+              static_cast<unsigned long long>(rec.messages_kept), rec.chunks_kept, out.c_str(),
+              static_cast<unsigned long long>(rec.bytes_dropped), rec.stop_reason.c_str());
+  return 0;
+}
+
+struct ReplayOptions {
+  std::string file, vendor = "fastdds", topics, paced_by, mode = "lockstep", wait_ready;
+  bool as_fast_as_possible = false;
+  double start_s = 0.0, end_s = 1e300, match_timeout_s = 20.0;
+  int domain = 0, pace_period = 5;
+};
+
+template <class T>
+std::optional<std::uint64_t> step_of(const T& m) {
+  if constexpr (requires { m.stamp.sim_step; }) {
+    return m.stamp.sim_step;
+  } else {
+    return std::nullopt;
+  }
+}
+
+// The sim step a recorded payload carries, if its type has a stamp.
+std::optional<std::uint64_t> sim_step_of(const std::string& type, std::span<const std::uint8_t> d) {
+  std::optional<std::uint64_t> step;
+#define BLF_STEP(Type, TypeName) \
+  if (type == TypeName) {        \
+    msg::Type m;                 \
+    msg::CdrReader rd(d);        \
+    msg::decode(rd, m);          \
+    step = step_of(m);           \
+  }
+  BLF_FOR_EACH_TOPIC_TYPE_NAME(BLF_STEP)
+#undef BLF_STEP
+  return step;
+}
+
+int replay(const ReplayOptions& o) {
+  runtime::install_stop_handlers();
+  const std::int64_t replay_start_ns = runtime::monotonic_ns();
+  mcap::McapReader r(o.file);
+  const auto wanted = split(o.topics);
+  const auto vendor = bus::parse_vendor(o.vendor);
+  if (!vendor)
+    throw std::invalid_argument("--vendor: '" + o.vendor + "' is not fastdds or cyclonedds");
+  const bus::TimingMode mode =
+      o.mode == "realtime" ? bus::TimingMode::kRealTime : bus::TimingMode::kLockstep;
+  auto p = bus::make_participant(*vendor, {o.domain, "blf_rec replay"}, [](const bus::Event&) {});
+  std::map<std::string, bus::TopicId> ids;
+  std::map<std::string, std::string> type_of;  // topic -> type name
+#define BLF_ID(Type, Name)           \
+  ids[Name] = bus::TopicId::k##Type; \
+  type_of[Name] = std::string(msg::kIdlModule) + "::" #Type;
+  BLF_FOR_EACH_TOPIC(BLF_ID)
+#undef BLF_ID
+  std::map<std::uint16_t, std::pair<std::unique_ptr<bus::RawCdrWriter>, std::string>> writers;
+  for (const auto& [id, ch] : r.channels()) {
+    if ((!wanted.empty() && !wanted.count(ch.topic)) || !ids.count(ch.topic)) continue;
+    writers[id] = {p->make_cdr_writer(ids[ch.topic], bus::qos_for(ids[ch.topic], mode, {})),
+                   r.schemas().at(ch.schema_id).name};
+  }
+  std::unique_ptr<bus::RawCdrReader> pace;
+  if (!o.paced_by.empty()) {
+    if (!ids.count(o.paced_by))
+      throw std::invalid_argument("--paced-by: unknown topic " + o.paced_by);
+    pace = p->make_cdr_reader(ids[o.paced_by], bus::qos_for(ids[o.paced_by], mode, {}));
+  }
+  const std::int64_t deadline =
+      runtime::monotonic_ns() + static_cast<std::int64_t>(o.match_timeout_s * 1e9);
+  for (const auto& [id, w] : writers) {
+    while (w.first->matched_readers() == 0 || (pace && pace->matched_writers() == 0)) {
+      if (runtime::monotonic_ns() > deadline || runtime::stop_requested()) {
+        throw std::runtime_error("replay: no reader matched " + r.channels().at(id).topic);
+      }
+      runtime::sleep_until_ns(runtime::monotonic_ns() + 10'000'000);
+    }
+  }
+  // Services that must report READY before the first stream sample (state topics such as the
+  // goal go out before: a controller is ready only once it has its goal). Then their readers have
+  // matched ours from their side too (discovery is not symmetric in time).
+  std::set<std::string> not_ready = split(o.wait_ready);
+  auto wait_ready = [&] {
+    // Its own participant: the replayed ServiceStatus goes out through a raw writer on `p`.
+    auto sp = bus::make_participant(*vendor, {o.domain, "blf_rec replay status"},
+                                    [](const bus::Event&) {});
+    bus::Reader<msg::ServiceStatus> status(*sp,
+                                           bus::qos_for(bus::TopicId::kServiceStatus, mode, {}));
+    msg::ServiceStatus st;
+    const std::int64_t until =
+        runtime::monotonic_ns() + static_cast<std::int64_t>(o.match_timeout_s * 1e9);
+    while (!not_ready.empty()) {
+      while (status.take(st)) {
+        // Statuses replayed from the recording are older than this replay: not evidence.
+        if (st.wall_time_ns >= replay_start_ns &&
+            st.state >= static_cast<std::uint8_t>(svc::ServiceState::kReady)) {
+          not_ready.erase(svc::service_name(static_cast<svc::ServiceId>(st.service)));
+        }
+      }
+      if (runtime::monotonic_ns() > until || runtime::stop_requested()) {
+        throw std::runtime_error("replay: not ready: " + *not_ready.begin());
+      }
+      status.wait(std::chrono::milliseconds(20));
+    }
+  };
+  bool waited = not_ready.empty();
+  std::uint64_t paced_step = 0, sent = 0;
+  bool have_paced = false;
+  bus::CdrSample ps;
+  std::uint64_t first_log = 0;
+  const std::int64_t wall0 = runtime::monotonic_ns();
+  r.scan([&](const mcap::Message& m) {
+    if (runtime::stop_requested()) return;
+    const auto it = writers.find(m.channel_id);
+    if (it == writers.end()) return;
+    if (first_log == 0) first_log = m.log_time;
+    const double t = static_cast<double>(m.log_time - first_log) * 1e-9;
+    if (t < o.start_s || t > o.end_s) return;
+    if (!o.as_fast_as_possible && !pace) {
+      runtime::sleep_until_ns(wall0 + static_cast<std::int64_t>((t - o.start_s) * 1e9));
+    }
+    if (!waited && sim_step_of(it->second.second, m.data)) {
+      wait_ready();
+      waited = true;
+    }
+    if (pace) {  // lockstep replay: stay within one pace period of the consumer
+      if (const auto k = sim_step_of(it->second.second, m.data)) {
+        const std::int64_t need =
+            static_cast<std::int64_t>(*k / static_cast<std::uint64_t>(o.pace_period)) *
+                o.pace_period -
+            o.pace_period;
+        const std::int64_t until =
+            runtime::monotonic_ns() + static_cast<std::int64_t>(o.match_timeout_s * 1e9);
+        while (need >= 0 && (!have_paced || static_cast<std::int64_t>(paced_step) < need)) {
+          if (runtime::monotonic_ns() > until)
+            throw std::runtime_error("replay: the paced topic stopped");
+          if (pace->wait(std::chrono::milliseconds(20)) && pace->take(ps, nullptr)) {
+            if (const auto ks = sim_step_of(type_of[o.paced_by], ps.bytes)) {
+              paced_step = *ks;
+              have_paced = true;
+            }
+          }
+        }
+      }
+    }
+    it->second.first->write(m.data);
+    ++sent;
+  });
+  std::printf("replayed %llu messages on %s\n", static_cast<unsigned long long>(sent),
+              o.vendor.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"blf_rec: inspect, export, replay and recover MCAP recordings"};
+  app.require_subcommand(1);
+  std::string file, out, topics;
+  auto* info_cmd = app.add_subcommand("info", "Topics, types, counts, rates and duration");
+  info_cmd->add_option("file", file, "MCAP file")->required();
+  auto* exp = app.add_subcommand("export", "One CSV per topic, one column per field");
+  exp->add_option("file", file, "MCAP file")->required();
+  exp->add_option("--out", out, "Output folder")->required();
+  exp->add_option("--topics", topics, "Comma list of topics (default: all)");
+  ReplayOptions ro;
+  auto* rep = app.add_subcommand("replay", "Republish a recording onto DDS");
+  rep->add_option("file", ro.file, "MCAP file")->required();
+  rep->add_option("--vendor", ro.vendor, "fastdds or cyclonedds")->capture_default_str();
+  rep->add_option("--domain", ro.domain, "DDS domain id")->capture_default_str();
+  rep->add_option("--mode", ro.mode, "QoS of lockstep or realtime")->capture_default_str();
+  rep->add_option("--topics", ro.topics, "Comma list of topics (default: all)");
+  rep->add_flag("--fast", ro.as_fast_as_possible, "As fast as possible (default: original timing)");
+  rep->add_option("--start", ro.start_s, "Skip messages before this time [s from the first]");
+  rep->add_option("--end", ro.end_s, "Stop after this time [s from the first]");
+  rep->add_option("--paced-by", ro.paced_by,
+                  "Lockstep: publish step k only after TOPIC has reached step k - period");
+  rep->add_option("--pace-period", ro.pace_period, "Plant steps per paced output")
+      ->capture_default_str();
+  rep->add_option("--match-timeout", ro.match_timeout_s, "Seconds to wait for readers")
+      ->capture_default_str();
+  rep->add_option(
+      "--wait-ready", ro.wait_ready,
+      "Comma list of services (e.g. position_control) to report ready before replaying");
+  std::string damaged;
+  auto* rec = app.add_subcommand("recover", "Rebuild a complete file from a truncated one");
+  rec->add_option("damaged", damaged, "Damaged MCAP file")->required();
+  rec->add_option("out", out, "Recovered file")->required();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*info_cmd) return info(file);
+    if (*exp) return export_csv(file, out, topics);
+    if (*rep) return replay(ro);
+    if (*rec) return recover_file(damaged, out);
+  } catch (const mcap::McapError& e) {
+    std::fprintf(stderr, "blf_rec: %s\n", e.what());
+    if (!*rec)
+      std::fprintf(stderr, "blf_rec: if the recorder was killed, try: blf_rec recover FILE OUT\n");
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "blf_rec: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

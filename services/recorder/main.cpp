@@ -1,0 +1,218 @@
+// recorder: subscribes to every topic of the system (raw CDR, either vendor) and writes one MCAP
+// file: one omgidl schema per type (the IDL text), one channel per topic with its QoS in the
+// metadata, the payloads exactly as received (message encoding "cdr"), log time = reception and
+// publish time = the writer's source timestamp, zstd chunks, summary and index at close.
+// It flushes (closes the open chunk and fflush-es) every --flush-ms, so a SIGKILL loses at most
+// the samples of the last --flush-ms; `blf_rec recover` rebuilds a readable file from the rest.
+// It fsyncs only at close: a crash of the whole machine can lose more.
+// Per topic it counts what it received against the writers' sequence numbers and reports gaps.
+#include <map>
+
+#include "common/service.hpp"
+#include "idl_text.hpp"
+#include "mcap/mcap_writer.hpp"
+
+using namespace blf;
+
+namespace {
+
+std::map<std::string, std::string> qos_metadata(const bus::QosProfile& q, const char* vendor) {
+  auto ns = [](const std::optional<std::chrono::nanoseconds>& d) {
+    return d ? std::to_string(d->count()) : std::string("infinite");
+  };
+  return {{"reliability", q.reliable ? "reliable" : "best_effort"},
+          {"history", "keep_last " + std::to_string(q.history_depth)},
+          {"durability", q.transient_local ? "transient_local" : "volatile"},
+          {"deadline_ns", ns(q.deadline)},
+          {"liveliness", "automatic"},
+          {"liveliness_lease_ns", ns(q.liveliness_lease)},
+          {"recorded_with", vendor}};
+}
+
+// One subscription: counts, and per-writer sequence tracking for gap detection.
+struct Channel {
+  bus::TopicId id;
+  std::string name;
+  std::uint16_t mcap_channel = 0;
+  std::unique_ptr<bus::RawCdrReader> reader;
+  std::uint64_t received = 0;
+  struct Span {
+    std::uint64_t first, last, count;
+  };
+  std::map<std::uint64_t, Span> writers;  // writer key -> sequence numbers seen
+  // Sequence numbers a writer used but that never arrived. take() interleaves the instances of a
+  // keyed topic, so order is not checked, only the count against the range.
+  std::uint64_t missing() const {
+    std::uint64_t m = 0;
+    for (const auto& [key, sp] : writers) m += (sp.last - sp.first + 1) - sp.count;
+    return m;
+  }
+  // Decodes `sample` into the topic's struct and returns (writer key, sequence), if it has one.
+  std::function<std::optional<std::pair<std::uint64_t, std::uint64_t>>(bus::CdrSample&, bool&)>
+      take;
+};
+
+// Reader history: the recorder must not lose a sample while it writes a chunk, even on the
+// depth-1 real-time streams (a reader's depth does not affect QoS compatibility).
+constexpr int kRecorderDepth = 4096;
+
+template <class T>
+std::optional<std::pair<std::uint64_t, std::uint64_t>> sequence_of(const T& m) {
+  if constexpr (requires { m.stamp.writer_seq; }) {
+    std::uint64_t key = 0;
+    if constexpr (requires { m.vehicle_id; }) key = m.vehicle_id;
+    return std::pair{key, m.stamp.writer_seq};
+  } else if constexpr (requires { m.heartbeat; }) {
+    return std::pair{(std::uint64_t{m.vehicle_id} << 8) | m.service, m.heartbeat};
+  } else {
+    return std::nullopt;  // NavigationGoal: state, not a stream
+  }
+}
+
+template <class T>
+void bind(Channel& c, bus::Participant& p, const bus::QosProfile& q) {
+  c.reader = p.make_cdr_reader(bus::TopicOf<T>::id, q);
+  auto* r = c.reader.get();
+  c.take = [r](bus::CdrSample& s, bool& got) {
+    T m;
+    got = r->take(s, &m);
+    return got ? sequence_of(m) : std::nullopt;
+  };
+}
+
+void count(Channel& c, const std::optional<std::pair<std::uint64_t, std::uint64_t>>& seq) {
+  ++c.received;
+  if (!seq) return;
+  auto [it, fresh] = c.writers.emplace(seq->first, Channel::Span{seq->second, seq->second, 0});
+  auto& sp = it->second;
+  sp.first = std::min(sp.first, seq->second);
+  sp.last = std::max(sp.last, seq->second);
+  ++sp.count;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string file, compression = "zstd", only;
+  int flush_ms = 200;
+  svc::Service s(svc::ServiceId::kRecorder, argc, argv, [&](CLI::App& app) {
+    app.add_option("--file", file, "MCAP file (default: <out>/recording.mcap)");
+    app.add_option("--compression", compression, "zstd or none")->capture_default_str();
+    app.add_option("--topics", only, "Comma list of topics to record (default: all)");
+    app.add_option("--flush-ms", flush_ms, "Close the open chunk and fsync this often [ms]")
+        ->capture_default_str()
+        ->check(CLI::Range(10, 10000));
+  });
+  if (!s.ok()) return s.exit_code();
+  try {
+    if (compression != "zstd" && compression != "none") {
+      throw svc::ServiceError("--compression: '" + compression + "' is not zstd or none");
+    }
+    if (file.empty()) file = (s.out_dir() / "recording.mcap").string();
+    mcap::WriterOptions wo;
+    wo.compression = compression == "none" ? "" : "zstd";
+    wo.chunk_span_ns = static_cast<std::uint64_t>(flush_ms) * 1'000'000;
+    mcap::McapWriter w(wo);
+    w.open(file, "", "blfnav recorder");
+    std::vector<Channel> channels;
+    const std::string idl = msg::kIdlText;
+    const std::string wanted = "," + only + ",";
+#define BLF_RECORD_TOPIC(Type, TypeName)                                                          \
+  if (only.empty() ||                                                                             \
+      wanted.find(std::string(",") + bus::TopicOf<msg::Type>::name + ",") != std::string::npos) { \
+    Channel c;                                                                                    \
+    c.id = bus::TopicOf<msg::Type>::id;                                                           \
+    c.name = bus::TopicOf<msg::Type>::name;                                                       \
+    bus::QosProfile q = s.qos(c.id);                                                              \
+    q.history_depth = std::max(q.history_depth, kRecorderDepth);                                  \
+    const std::uint16_t schema = w.add_schema(TypeName, "omgidl", idl);                           \
+    c.mcap_channel =                                                                              \
+        w.add_channel(schema, c.name, "cdr", qos_metadata(q, bus::vendor_name(s.vendor())));      \
+    bind<msg::Type>(c, s.participant(), q);                                                       \
+    channels.push_back(std::move(c));                                                             \
+  }
+    BLF_FOR_EACH_TOPIC_TYPE_NAME(BLF_RECORD_TOPIC)
+#undef BLF_RECORD_TOPIC
+    if (channels.empty()) throw svc::ServiceError("--topics: no known topic in '" + only + "'");
+    s.wait_for(
+        [&] {
+          for (const auto& c : channels) {
+            if (c.reader->matched_writers() == 0) return false;
+          }
+          return true;
+        },
+        "a writer on every topic");
+    s.mark_ready();
+
+    const std::int64_t start = runtime::monotonic_ns();
+    std::int64_t last_flush = start, last_sample = start;
+    bus::CdrSample sample;
+    auto drain_all = [&] {
+      bool any = false;
+      for (Channel& c : channels) {
+        bool got = true;
+        while (true) {
+          const auto seq = c.take(sample, got);
+          if (!got) break;
+          any = true;
+          count(c, seq);
+          w.write_message(c.mcap_channel, static_cast<std::uint32_t>(c.received),
+                          static_cast<std::uint64_t>(sample.reception_time_ns),
+                          static_cast<std::uint64_t>(sample.source_time_ns), sample.bytes);
+        }
+      }
+      return any;
+    };
+    // Until the plant finishes (then a short drain) or a stop is asked.
+    std::int64_t finished_at = 0;
+    while (!runtime::stop_requested()) {
+      const bool any = drain_all();
+      const std::int64_t now = runtime::monotonic_ns();
+      if (any) last_sample = now;
+      if (now - last_flush >= std::int64_t{flush_ms} * 1'000'000) {
+        // Not durable: a killed recorder still loses nothing flushed (the kernel holds it), and an
+        // fsync here stalls the loop for tens of ms, which overflows the 1 kHz streams' history.
+        w.flush(false);
+        last_flush = now;
+      }
+      if (finished_at == 0 && s.plant_finished()) finished_at = now;
+      // After the plant finished: keep draining until 300 ms without a sample.
+      if (finished_at != 0 && now - last_sample > 300'000'000) break;
+      if (!any) channels.front().reader->wait(std::chrono::microseconds(200));
+      s.heartbeat(0);
+    }
+    drain_all();
+    w.close();
+    const double wall = static_cast<double>(runtime::monotonic_ns() - start) * 1e-9;
+    nlohmann::json topics = nlohmann::json::object();
+    std::uint64_t total = 0, missing = 0;
+    for (const Channel& c : channels) {
+      const std::uint64_t lost = c.missing();
+      topics[c.name] = {{"received", c.received},
+                        {"recorded", w.message_count(c.mcap_channel)},
+                        {"missing", lost},
+                        {"writers", c.writers.size()}};
+      total += c.received;
+      missing += lost;
+      if (lost > 0) spdlog::warn("{}: {} samples missing", c.name, lost);
+    }
+    spdlog::info("recorded {} messages ({} missing) into {} ({} bytes, {} chunks)", total, missing,
+                 file, w.bytes_written(), w.chunk_count());
+    s.set_state(svc::ServiceState::kFinished);
+    s.write_stats({{"file", file},
+                   {"messages", total},
+                   {"missing", missing},
+                   {"bytes", w.bytes_written()},
+                   {"chunks", w.chunk_count()},
+                   {"wall_time_s", wall},
+                   {"messages_per_s", wall > 0 ? static_cast<double>(total) / wall : 0.0},
+                   {"compression", compression},
+                   {"flush_ms", flush_ms},
+                   {"topics", topics}});
+    return 0;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    s.set_state(svc::ServiceState::kFailed);
+    return 1;
+  }
+}

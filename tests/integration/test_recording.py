@@ -1,0 +1,197 @@
+"""Recording the system's DDS traffic to MCAP, and the blf_rec tool: info, export, recover and
+replay, through the real processes (loopback only)."""
+import csv
+import json
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BIN = pathlib.Path(os.environ.get("BLF_BIN_DIR", ROOT / "build" / "services"))
+S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
+DOMAIN_BASE = int(os.environ.get("BLF_TEST_DOMAIN_BASE", "60")) + 20
+TOPICS = ["VehicleState", "ObstacleTruth", "ObstacleTrack", "NavigationGoal", "AttitudeSetpoint",
+          "ThrustTorque", "RotorCommand", "ControllerDiagnostics", "ServiceStatus"]
+
+
+def dds_env():
+    env = dict(os.environ)
+    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(ROOT / "deploy/dds/fastdds_loopback.xml")
+    env["SKIP_DEFAULT_XML_FILE"] = "1"
+    env["CYCLONEDDS_URI"] = "file://" + str(ROOT / "deploy/dds/cyclonedds_loopback.xml")
+    return env
+
+
+def launch(out, domain, *extra, scenario=S1, timeout=300):
+    cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"), str(scenario), "--out", str(out),
+           "--domain", str(domain), "--bin-dir", str(BIN), "--quiet", "--record", *extra]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    return r.returncode, r.stdout + r.stderr
+
+
+def rec(*args, timeout=120):
+    r = subprocess.run([str(BIN / "blf_rec"), *map(str, args)], capture_output=True, text=True,
+                       timeout=timeout, env=dds_env())
+    return r.returncode, r.stdout + r.stderr
+
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+class Recording(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="blf_rec_")
+        cls.out = pathlib.Path(cls.tmp.name) / "s1"
+        rc, cls.log = launch(cls.out, DOMAIN_BASE + 1, "--set", "duration_s=5",
+                             "--vendor", "fastdds", "--vendor-of", "plant_sim=cyclonedds",
+                             "--vendor-of", "recorder=cyclonedds")
+        assert rc == 0, cls.log
+        cls.mcap = cls.out / "recording.mcap"
+        cls.metrics = json.loads((cls.out / "metrics.json").read_text())
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_every_topic_recorded_without_gaps(self):
+        stats = self.metrics["services"]["recorder"]
+        self.assertEqual(set(stats["topics"]), set(TOPICS))
+        for topic, t in stats["topics"].items():
+            self.assertEqual(t["missing"], 0, topic)
+            self.assertEqual(t["received"], t["recorded"], topic)
+        self.assertEqual(stats["topics"]["VehicleState"]["received"], self.metrics["sim_steps"])
+
+    def test_info_lists_topics_counts_and_duration(self):
+        rc, out = rec("info", self.mcap)
+        self.assertEqual(rc, 0, out)
+        for topic in TOPICS:
+            self.assertIn(topic, out)
+        self.assertIn("blf_msgs::VehicleState", out)
+        self.assertRegex(out, rf"VehicleState\s+blf_msgs::VehicleState\s+{self.metrics['sim_steps']}\s")
+
+    def test_export_matches_what_the_plant_published(self):
+        csv_dir = self.out / "csv"
+        rc, out = rec("export", self.mcap, "--out", csv_dir)
+        self.assertEqual(rc, 0, out)
+        states = rows(csv_dir / "VehicleState.csv")
+        self.assertEqual(len(states), self.metrics["sim_steps"])
+        by_step = {int(r["stamp.sim_step"]): r for r in states}
+        plant = rows(self.out / "trajectory.csv")  # every 10th step, 17 significant digits
+        self.assertGreater(len(plant), 400)
+        for k, p in enumerate(plant):
+            s = by_step[10 * k]
+            for i, col in enumerate(("px_m", "py_m", "pz_m")):
+                self.assertEqual(s[f"position_m[{i}]"], p[col], f"step {10 * k} {col}")
+            for i, col in enumerate(("roll_rad", "pitch_rad", "yaw_rad")):
+                self.assertEqual(s[f"euler_rad[{i}]"], p[col], f"step {10 * k} {col}")
+        for topic in TOPICS:
+            self.assertTrue((csv_dir / f"{topic}.csv").exists(), topic)
+
+    def test_foreign_and_truncated_files_are_clear_errors(self):
+        rc, out = rec("info", S1)
+        self.assertEqual(rc, 2)
+        self.assertIn("not an MCAP file", out)
+        cut = pathlib.Path(self.tmp.name) / "cut.mcap"
+        data = self.mcap.read_bytes()
+        cut.write_bytes(data[: len(data) // 2])
+        rc, out = rec("info", cut)
+        self.assertEqual(rc, 2)
+        self.assertIn("recover", out)
+        fixed = pathlib.Path(self.tmp.name) / "fixed.mcap"
+        rc, out = rec("recover", cut, fixed)
+        self.assertEqual(rc, 0, out)
+        rc, out = rec("info", fixed)
+        self.assertEqual(rc, 0, out)
+
+
+class KilledRecorder(unittest.TestCase):
+    def test_sigkill_loses_at_most_the_last_flush_interval(self):
+        with tempfile.TemporaryDirectory(prefix="blf_kill_") as tmp:
+            out = pathlib.Path(tmp)
+            rc, log = launch(out, DOMAIN_BASE + 2, "--vendor", "cyclonedds", "--mode", "realtime",
+                             "--set", "duration_s=10", "--kill", "recorder:3.0")
+            self.assertEqual(rc, 4, log)
+            self.assertIn("recorder", log)
+            damaged, fixed = out / "recording.mcap", out / "recovered.mcap"
+            rc, info = rec("info", damaged)
+            self.assertEqual(rc, 2, info)
+            rc, msg = rec("recover", damaged, fixed)
+            self.assertEqual(rc, 0, msg)
+            rc, info = rec("info", fixed)
+            self.assertEqual(rc, 0, info)
+            # Killed 3 s after ready; flushes every 200 ms: at least 2.7 s of the stream remain
+            # (the run start itself is counted from readiness, so allow the flush interval twice).
+            span = float(info.split(" s, library")[0].split(", ")[-1])
+            self.assertGreater(span, 2.6, info)
+
+
+class RealTimeRecording(unittest.TestCase):
+    def test_nothing_dropped_at_full_rate(self):
+        with tempfile.TemporaryDirectory(prefix="blf_rtrec_") as tmp:
+            out = pathlib.Path(tmp)
+            rc, log = launch(out, DOMAIN_BASE + 3, "--vendor", "cyclonedds", "--mode", "realtime",
+                             "--set", "duration_s=3")
+            self.assertEqual(rc, 0, log)
+            m = json.loads((out / "metrics.json").read_text())
+            for topic, t in m["services"]["recorder"]["topics"].items():
+                self.assertEqual(t["missing"], 0, f"{topic}: {t}")
+            self.assertGreater(m["services"]["recorder"]["topics"]["VehicleState"]["received"], 2900)
+
+
+class Replay(unittest.TestCase):
+    def test_lockstep_replay_into_position_control_is_bitwise(self):
+        """Recorded VehicleState, tracks and goal, replayed into a fresh position_control, give
+        back exactly the recorded AttitudeSetpoint payloads."""
+        with tempfile.TemporaryDirectory(prefix="blf_replay_") as tmp:
+            tmp = pathlib.Path(tmp)
+            rc, log = launch(tmp / "orig", DOMAIN_BASE + 4, "--vendor", "fastdds",
+                             "--set", "duration_s=3")
+            self.assertEqual(rc, 0, log)
+            domain = str(DOMAIN_BASE + 5)
+            common = ["--scenario", str(S1), "--set", "duration_s=3", "--mode", "lockstep",
+                      "--vendor", "fastdds", "--domain", domain]
+            env = dds_env()
+            pc = subprocess.Popen([str(BIN / "position_control"), *common, "--out", str(tmp / "pc")],
+                                  env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            recorder = subprocess.Popen(
+                [str(BIN / "recorder"), *common, "--out", str(tmp / "rec2"),
+                 "--topics", "AttitudeSetpoint"],
+                env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            try:
+                rc, out = rec("replay", tmp / "orig" / "recording.mcap", "--vendor", "fastdds",
+                              "--domain", domain, "--fast", "--paced-by", "AttitudeSetpoint",
+                              "--wait-ready", "position_control,recorder",
+                              "--topics", "VehicleState,ObstacleTrack,NavigationGoal,ServiceStatus")
+                self.assertEqual(rc, 0, out)
+                pc_out, _ = pc.communicate(timeout=60)
+                rec_out, _ = recorder.communicate(timeout=60)
+            finally:
+                for p in (pc, recorder):
+                    if p.poll() is None:
+                        p.kill()
+                        p.wait()
+            self.assertEqual(pc.returncode, 0, pc_out)
+            self.assertEqual(recorder.returncode, 0, rec_out)
+            for name in ("orig", "rec2"):
+                rc, out = rec("export", tmp / (name if name == "rec2" else "orig") / "recording.mcap",
+                              "--out", tmp / f"{name}_csv", "--topics", "AttitudeSetpoint")
+                self.assertEqual(rc, 0, out)
+            a = rows(tmp / "orig_csv" / "AttitudeSetpoint.csv")
+            b = rows(tmp / "rec2_csv" / "AttitudeSetpoint.csv")
+            self.assertEqual(len(a), 600)  # 3 s at 200 Hz
+            self.assertEqual(len(a), len(b))
+            drop = {"log_time_ns", "publish_time_ns"}
+            for ra, rb in zip(a, b):
+                self.assertEqual({k: v for k, v in ra.items() if k not in drop},
+                                 {k: v for k, v in rb.items() if k not in drop})
+
+
+if __name__ == "__main__":
+    unittest.main()
