@@ -69,6 +69,16 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
 
 # The distributed system through deploy/launch.sh: real processes, real DDS, loopback only.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
+# One ctest per unittest method of tests/integration/<module>.py, named <label>.<Class.method>.
+function(blf_python_tests module label timeout)
+  foreach(t ${ARGN})
+    add_test(NAME ${label}.${t}
+             COMMAND ${Python3_EXECUTABLE} -m unittest -v ${module}.${t}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/integration)
+    set_tests_properties(${label}.${t} PROPERTIES LABELS ${label} TIMEOUT ${timeout}
+      ENVIRONMENT "BLF_BIN_DIR=${CMAKE_BINARY_DIR}/services")
+  endforeach()
+endfunction()
 set(BLF_PY_TESTS
   LockstepS1.test_fastdds LockstepS1.test_cyclonedds LockstepS1.test_mixed
   LockstepS2.test_fastdds LockstepS2.test_cyclonedds LockstepS2.test_mixed
@@ -80,14 +90,7 @@ set(BLF_PY_TESTS
   LauncherFailures.test_bad_scenario_is_a_clear_error
   LauncherFailures.test_ctrl_c_stops_everything
   ServiceGuards.test_refuses_without_the_fast_dds_profile)
-foreach(t ${BLF_PY_TESTS})
-  add_test(NAME distributed.${t}
-           COMMAND ${Python3_EXECUTABLE} -m unittest -v test_distributed.${t}
-           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/integration)
-  set_tests_properties(distributed.${t} PROPERTIES
-    LABELS distributed TIMEOUT 400
-    ENVIRONMENT "BLF_BIN_DIR=${CMAKE_BINARY_DIR}/services")
-endforeach()
+blf_python_tests(test_distributed distributed 400 ${BLF_PY_TESTS})
 
 # deploy/: the launcher documents every option; compose.yaml parses (no engine needed).
 add_test(NAME deploy.launch_help COMMAND ${CMAKE_COMMAND} -E env python3 ${PROJECT_SOURCE_DIR}/deploy/launch.py --help)
@@ -118,14 +121,7 @@ set(BLF_REC_TESTS
   RealTimeRecording.test_nothing_dropped_at_full_rate)
 # Replay.test_lockstep_replay_into_position_control_is_bitwise is not registered yet: the paced
 # lockstep replay stalls at a perception step (tracks not delivered); see the open issue.
-foreach(t ${BLF_REC_TESTS})
-  add_test(NAME recording.${t}
-           COMMAND ${Python3_EXECUTABLE} -m unittest -v test_recording.${t}
-           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/integration)
-  set_tests_properties(recording.${t} PROPERTIES
-    LABELS recording TIMEOUT 300
-    ENVIRONMENT "BLF_BIN_DIR=${CMAKE_BINARY_DIR}/services")
-endforeach()
+blf_python_tests(test_recording recording 300 ${BLF_REC_TESTS})
 
 # The recordings checked independently with Foxglove's own readers (tests/mcap_check, node; the
 # JS packages come from deploy/setup.sh): S1 on both vendors, every message decoded from the IDL

@@ -22,7 +22,7 @@ AttitudeSetpoint to_setpoint(const msg::AttitudeSetpoint& m) {
 int main(int argc, char** argv) {
   svc::Service s(svc::ServiceId::kAttitudeControl, argc, argv);
   if (!s.ok()) return s.exit_code();
-  try {
+  return svc::run(s, [&]() -> nlohmann::json {
     const Scenario& sc = s.scenario();
     AttitudeStage stage(sc);
     const LoopDivisors div = loop_divisors(sc.rates);
@@ -95,12 +95,6 @@ int main(int argc, char** argv) {
       (void)have_state;
     }
     if (s.lockstep()) s.linger();
-    s.set_state(svc::ServiceState::kFinished);
-    s.write_stats({{"published", seq}, {"loop", stats.to_json()}});
-    return 0;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    s.set_state(svc::ServiceState::kFailed);
-    return 1;
-  }
+    return nlohmann::json({{"published", seq}, {"loop", stats.to_json()}});
+  });
 }

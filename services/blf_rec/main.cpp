@@ -6,6 +6,7 @@
 //   recover DAMAGED OUT           rebuild a complete file from a truncated one
 // A truncated, corrupt or foreign file is a clear error (exit 2), never a crash.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -227,15 +228,22 @@ int replay(const ReplayOptions& o) {
   std::uint64_t paced_step = 0, sent = 0;
   bool have_paced = false;
   bus::CdrSample ps;
-  std::uint64_t first_log = 0;
+  std::uint64_t first_pub = 0;
   const std::int64_t wall0 = runtime::monotonic_ns();
+  // In the order the samples were published (their writers' source times), not the order the
+  // recorder happened to take them in: a lockstep consumer needs the causal order.
+  std::vector<mcap::Message> selected;
   r.scan([&](const mcap::Message& m) {
-    if (runtime::stop_requested()) return;
+    if (writers.count(m.channel_id)) selected.push_back(m);
+  });
+  std::stable_sort(selected.begin(), selected.end(),
+                   [](const auto& a, const auto& b) { return a.publish_time < b.publish_time; });
+  for (const mcap::Message& m : selected) {
+    if (runtime::stop_requested()) break;
     const auto it = writers.find(m.channel_id);
-    if (it == writers.end()) return;
-    if (first_log == 0) first_log = m.log_time;
-    const double t = static_cast<double>(m.log_time - first_log) * 1e-9;
-    if (t < o.start_s || t > o.end_s) return;
+    if (first_pub == 0) first_pub = m.publish_time;
+    const double t = static_cast<double>(m.publish_time - first_pub) * 1e-9;
+    if (t < o.start_s || t > o.end_s) continue;
     if (!o.as_fast_as_possible && !pace) {
       runtime::sleep_until_ns(wall0 + static_cast<std::int64_t>((t - o.start_s) * 1e9));
     }
@@ -265,7 +273,7 @@ int replay(const ReplayOptions& o) {
     }
     it->second.first->write(m.data);
     ++sent;
-  });
+  }
   std::printf("replayed %llu messages on %s\n", static_cast<unsigned long long>(sent),
               o.vendor.c_str());
   return 0;
@@ -291,8 +299,8 @@ int main(int argc, char** argv) {
   rep->add_option("--mode", ro.mode, "QoS of lockstep or realtime")->capture_default_str();
   rep->add_option("--topics", ro.topics, "Comma list of topics (default: all)");
   rep->add_flag("--fast", ro.as_fast_as_possible, "As fast as possible (default: original timing)");
-  rep->add_option("--start", ro.start_s, "Skip messages before this time [s from the first]");
-  rep->add_option("--end", ro.end_s, "Stop after this time [s from the first]");
+  rep->add_option("--start", ro.start_s, "Skip messages published before this [s after the first]");
+  rep->add_option("--end", ro.end_s, "Skip messages published after this [s after the first]");
   rep->add_option("--paced-by", ro.paced_by,
                   "Lockstep: publish step k only after TOPIC has reached step k - period");
   rep->add_option("--pace-period", ro.pace_period, "Plant steps per paced output")

@@ -208,4 +208,17 @@ void Service::write_stats(nlohmann::json stats) const {
   std::ofstream(out_dir_ / (std::string(name()) + ".json")) << stats.dump(2) << '\n';
 }
 
+int run(Service& s, const std::function<nlohmann::json()>& body) {
+  try {
+    nlohmann::json stats = body();
+    s.set_state(ServiceState::kFinished);
+    s.write_stats(std::move(stats));
+    return 0;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    s.set_state(ServiceState::kFailed);
+    return 1;
+  }
+}
+
 }  // namespace blf::svc

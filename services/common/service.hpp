@@ -143,6 +143,12 @@ class Service {
   std::int64_t last_heartbeat_ns_ = 0;
 };
 
+// Runs a service's body and ends it the same way for all: on success it publishes FINISHED and
+// writes the stats `body` returns, exit 0; on an error it logs it, publishes FAILED, exit 1.
+// The body's writers die with it, so a lockstep body calls linger() before it returns: a writer
+// deleted right after its last sample may not have delivered it.
+int run(Service& s, const std::function<nlohmann::json()>& body);
+
 // Lockstep: takes samples from `r` until the one stamped `step` (older ones are dropped).
 // Throws ServiceError if it does not arrive within the input timeout, or if a newer step
 // arrives first (a lost sample). Returns false if the service is asked to stop.

@@ -10,7 +10,7 @@ using namespace blf;
 int main(int argc, char** argv) {
   svc::Service s(svc::ServiceId::kMixer, argc, argv);
   if (!s.ok()) return s.exit_code();
-  try {
+  return svc::run(s, [&]() -> nlohmann::json {
     const MixerStage stage(s.scenario());
     auto in = s.reader<msg::ThrustTorque>();
     auto out = s.writer<msg::RotorCommand>();
@@ -40,14 +40,8 @@ int main(int argc, char** argv) {
       }
       s.heartbeat(cmd.stamp.sim_step);
     }
-    s.set_state(svc::ServiceState::kFinished);
-    s.write_stats({{"commands", handled},
-                   {"saturated", saturated},
-                   {"input_age_ms", {{"ThrustTorque", input_age.summary_ms()}}}});
-    return 0;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    s.set_state(svc::ServiceState::kFailed);
-    return 1;
-  }
+    return nlohmann::json({{"commands", handled},
+                           {"saturated", saturated},
+                           {"input_age_ms", {{"ThrustTorque", input_age.summary_ms()}}}});
+  });
 }

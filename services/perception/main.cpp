@@ -13,7 +13,7 @@ using namespace blf;
 int main(int argc, char** argv) {
   svc::Service s(svc::ServiceId::kPerception, argc, argv);
   if (!s.ok()) return s.exit_code();
-  try {
+  return svc::run(s, [&]() -> nlohmann::json {
     const Scenario& sc = s.scenario();
     PerceptionStage stage(sc);
     const LoopDivisors div = loop_divisors(sc.rates);
@@ -114,12 +114,6 @@ int main(int argc, char** argv) {
       }
     }
     if (s.lockstep()) s.linger();
-    s.set_state(svc::ServiceState::kFinished);
-    s.write_stats({{"published", seq}, {"loop", stats.to_json()}});
-    return 0;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    s.set_state(svc::ServiceState::kFailed);
-    return 1;
-  }
+    return nlohmann::json({{"published", seq}, {"loop", stats.to_json()}});
+  });
 }

@@ -35,7 +35,7 @@ std::uint32_t active_fixes(const FixesConfig& f) {
 int main(int argc, char** argv) {
   svc::Service s(svc::ServiceId::kPositionControl, argc, argv);
   if (!s.ok()) return s.exit_code();
-  try {
+  return svc::run(s, [&]() -> nlohmann::json {
     const Scenario& sc = s.scenario();
     if (sc.obstacles.size() > 32) throw svc::ServiceError("at most 32 obstacles are supported");
     PositionStage stage(sc);
@@ -168,12 +168,6 @@ int main(int argc, char** argv) {
       }
     }
     if (s.lockstep()) s.linger();
-    s.set_state(svc::ServiceState::kFinished);
-    s.write_stats({{"published", seq}, {"loop", stats.to_json()}});
-    return 0;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    s.set_state(svc::ServiceState::kFailed);
-    return 1;
-  }
+    return nlohmann::json({{"published", seq}, {"loop", stats.to_json()}});
+  });
 }

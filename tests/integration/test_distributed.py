@@ -13,6 +13,17 @@ import tempfile
 import time
 import unittest
 
+
+_launches = [0]
+
+
+def fresh_domain():
+    """A DDS domain no earlier launch of this test process, nor (very likely) of the previous
+    test process, used: a run must never discover the leftovers of another."""
+    _launches[0] += 1
+    return 1 + (os.getpid() * 7 + _launches[0] * 31) % 200
+
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = pathlib.Path(os.environ.get("BLF_BIN_DIR", ROOT / "build" / "services"))
 SCENARIOS = ROOT / "deploy" / "scenarios"
@@ -25,6 +36,7 @@ DEPLOYMENTS = {"fastdds": ["--vendor", "fastdds"], "cyclonedds": ["--vendor", "c
 
 
 def launch(scenario, out, domain, *extra, timeout=300):
+    domain = fresh_domain()  # `domain` names the caller's slot; each launch gets its own domain
     cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"), str(scenario), "--out", str(out),
            "--domain", str(domain), "--bin-dir", str(BIN), "--quiet", *extra]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
@@ -187,7 +199,7 @@ class LauncherFailures(unittest.TestCase):
         with tempfile.TemporaryDirectory(prefix="blf_sigint_") as tmp:
             cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"),
                    str(SCENARIOS / "s1_stationary.yaml"), "--out", tmp, "--domain",
-                   str(DOMAIN_BASE + 8), "--bin-dir", str(BIN), "--quiet", "--vendor", "fastdds"]
+                   str(fresh_domain()), "--bin-dir", str(BIN), "--quiet", "--vendor", "fastdds"]
             p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             ready = pathlib.Path(tmp) / "ready" / "plant_sim"
             deadline = time.monotonic() + 30

@@ -12,6 +12,17 @@ import sys
 import tempfile
 import unittest
 
+
+_launches = [0]
+
+
+def fresh_domain():
+    """A DDS domain no earlier launch of this test process, nor (very likely) of the previous
+    test process, used: a run must never discover the leftovers of another."""
+    _launches[0] += 1
+    return 1 + (os.getpid() * 7 + _launches[0] * 31) % 200
+
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = pathlib.Path(os.environ.get("BLF_BIN_DIR", ROOT / "build" / "services"))
 S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
@@ -41,6 +52,7 @@ def require_checker():
 
 
 def record(out, vendor, domain):
+    domain = fresh_domain()  # each launch gets its own domain
     cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"), str(S1), "--record",
            "--set", "duration_s=5", "--out", str(out), "--domain", str(domain), "--quiet",
            "--bin-dir", str(BIN), "--vendor", vendor]

@@ -10,6 +10,17 @@ import tempfile
 import time
 import unittest
 
+
+_launches = [0]
+
+
+def fresh_domain():
+    """A DDS domain no earlier launch of this test process, nor (very likely) of the previous
+    test process, used: a run must never discover the leftovers of another."""
+    _launches[0] += 1
+    return 1 + (os.getpid() * 7 + _launches[0] * 31) % 200
+
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = pathlib.Path(os.environ.get("BLF_BIN_DIR", ROOT / "build" / "services"))
 S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
@@ -27,10 +38,15 @@ def dds_env():
 
 
 def launch(out, domain, *extra, scenario=S1, timeout=300):
+    domain = fresh_domain()  # `domain` names the caller's slot; each launch gets its own domain
     cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"), str(scenario), "--out", str(out),
            "--domain", str(domain), "--bin-dir", str(BIN), "--quiet", "--record", *extra]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
-    return r.returncode, r.stdout + r.stderr
+    text = r.stdout + r.stderr
+    if r.returncode not in (0,):  # the services' own words, for the failure message
+        for log in sorted(pathlib.Path(out).glob("*.log")):
+            text += f"\n--- {log.name}\n" + "\n".join(log.read_text(errors="replace").splitlines()[-4:])
+    return r.returncode, text
 
 
 def rec(*args, timeout=120):
@@ -154,7 +170,7 @@ class Replay(unittest.TestCase):
             rc, log = launch(tmp / "orig", DOMAIN_BASE + 4, "--vendor", "fastdds",
                              "--set", "duration_s=3")
             self.assertEqual(rc, 0, log)
-            domain = str(DOMAIN_BASE + 5)
+            domain = str(fresh_domain())
             common = ["--scenario", str(S1), "--set", "duration_s=3", "--mode", "lockstep",
                       "--vendor", "fastdds", "--domain", domain]
             env = dds_env()
