@@ -157,7 +157,8 @@ bool take_step(Service& svc, bus::Reader<T>& r, std::uint64_t step, T& out, cons
   const std::int64_t deadline =
       runtime::monotonic_ns() + static_cast<std::int64_t>(svc.input_timeout_s() * 1e9);
   T m;
-  while (!runtime::stop_requested() && !svc.plant_finished()) {
+  for (;;) {
+    // Data first: a sample already here is used even if the plant has just finished.
     while (r.take(m)) {
       if (m.stamp.sim_step == step) {
         out = m;
@@ -168,13 +169,13 @@ bool take_step(Service& svc, bus::Reader<T>& r, std::uint64_t step, T& out, cons
                            ", got " + std::to_string(m.stamp.sim_step) + " (sample lost)");
       }
     }
+    if (runtime::stop_requested() || svc.plant_finished()) return false;
     if (runtime::monotonic_ns() > deadline) {
       throw ServiceError(std::string("no ") + what + " for step " + std::to_string(step) +
                          " within " + std::to_string(svc.input_timeout_s()) + " s");
     }
     r.wait(std::chrono::milliseconds(20));
   }
-  return false;
 }
 
 }  // namespace blf::svc
