@@ -13,15 +13,7 @@ import tempfile
 import time
 import unittest
 
-
-_launches = [0]
-
-
-def fresh_domain():
-    """A DDS domain no earlier launch of this test process, nor (very likely) of the previous
-    test process, used: a run must never discover the leftovers of another."""
-    _launches[0] += 1
-    return 1 + (os.getpid() * 7 + _launches[0] * 31) % 200
+from blf_testing import fresh_domain
 
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]

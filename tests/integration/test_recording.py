@@ -10,15 +10,7 @@ import tempfile
 import time
 import unittest
 
-
-_launches = [0]
-
-
-def fresh_domain():
-    """A DDS domain no earlier launch of this test process, nor (very likely) of the previous
-    test process, used: a run must never discover the leftovers of another."""
-    _launches[0] += 1
-    return 1 + (os.getpid() * 7 + _launches[0] * 31) % 200
+from blf_testing import dds_env, fresh_domain
 
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -29,12 +21,6 @@ TOPICS = ["VehicleState", "ObstacleTruth", "ObstacleTrack", "NavigationGoal", "A
           "ThrustTorque", "RotorCommand", "ControllerDiagnostics", "ServiceStatus"]
 
 
-def dds_env():
-    env = dict(os.environ)
-    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(ROOT / "deploy/dds/fastdds_loopback.xml")
-    env["SKIP_DEFAULT_XML_FILE"] = "1"
-    env["CYCLONEDDS_URI"] = "file://" + str(ROOT / "deploy/dds/cyclonedds_loopback.xml")
-    return env
 
 
 def launch(out, domain, *extra, scenario=S1, timeout=300):
