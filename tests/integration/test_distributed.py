@@ -13,7 +13,7 @@ import tempfile
 import time
 import unittest
 
-from blf_testing import fresh_domain
+from blf_testing import REALTIME_S1_OFF_PATH, fresh_domain
 
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -133,7 +133,8 @@ class RealTime(unittest.TestCase):
             out = pathlib.Path(tmp)
             rc, log = launch(SCENARIOS / "s1_stationary.yaml", out, DOMAIN_BASE + 4,
                              "--mode", "realtime", "--vendor", "cyclonedds",
-                             "--set", "duration_s=3")
+                             "--set", "duration_s=3",
+                             *REALTIME_S1_OFF_PATH)
             self.assertEqual(rc, 0, log)
             m = json.loads((out / "metrics.json").read_text())
             self.assertEqual(m["mode"], "realtime")

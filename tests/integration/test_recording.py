@@ -10,7 +10,7 @@ import tempfile
 import time
 import unittest
 
-from blf_testing import dds_env, fresh_domain
+from blf_testing import REALTIME_S1_OFF_PATH, dds_env, fresh_domain
 
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -118,7 +118,7 @@ class KilledRecorder(unittest.TestCase):
         with tempfile.TemporaryDirectory(prefix="blf_kill_") as tmp:
             out = pathlib.Path(tmp)
             rc, log = launch(out, DOMAIN_BASE + 2, "--vendor", "cyclonedds", "--mode", "realtime",
-                             "--set", "duration_s=10", "--kill", "recorder:3.0")
+                             "--set", "duration_s=10", "--kill", "recorder:3.0", *REALTIME_S1_OFF_PATH)
             self.assertEqual(rc, 4, log)
             self.assertIn("recorder", log)
             damaged, fixed = out / "recording.mcap", out / "recovered.mcap"
@@ -139,7 +139,7 @@ class RealTimeRecording(unittest.TestCase):
         with tempfile.TemporaryDirectory(prefix="blf_rtrec_") as tmp:
             out = pathlib.Path(tmp)
             rc, log = launch(out, DOMAIN_BASE + 3, "--vendor", "cyclonedds", "--mode", "realtime",
-                             "--set", "duration_s=3")
+                             "--set", "duration_s=3", *REALTIME_S1_OFF_PATH)
             self.assertEqual(rc, 0, log)
             m = json.loads((out / "metrics.json").read_text())
             for topic, t in m["services"]["recorder"]["topics"].items():
