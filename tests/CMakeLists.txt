@@ -70,13 +70,20 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
 # The distributed system through deploy/launch.sh: real processes, real DDS, loopback only.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 # One ctest per unittest method of tests/integration/<module>.py, named <label>.<Class.method>.
+# Optional keywords: DIRECTORY (the module's folder, default integration) and ENVIRONMENT (more
+# VAR=value entries).
 function(blf_python_tests module label timeout)
-  foreach(t ${ARGN})
+  cmake_parse_arguments(PARSE_ARGV 3 arg "" "DIRECTORY" "ENVIRONMENT")
+  if(NOT arg_DIRECTORY)
+    set(arg_DIRECTORY integration)
+  endif()
+  foreach(t ${arg_UNPARSED_ARGUMENTS})
     add_test(NAME ${label}.${t}
              COMMAND ${Python3_EXECUTABLE} -m unittest -v ${module}.${t}
-             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/integration)
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${arg_DIRECTORY})
+    set(env "BLF_BIN_DIR=${CMAKE_BINARY_DIR}/services" ${arg_ENVIRONMENT})
     set_tests_properties(${label}.${t} PROPERTIES LABELS ${label} TIMEOUT ${timeout}
-      ENVIRONMENT "BLF_BIN_DIR=${CMAKE_BINARY_DIR}/services")
+      ENVIRONMENT "${env}")
   endforeach()
 endfunction()
 set(BLF_PY_TESTS
@@ -132,3 +139,34 @@ add_test(NAME recording.npm_check
 set_tests_properties(recording.npm_check PROPERTIES
   LABELS recording TIMEOUT 300
   ENVIRONMENT "BLF_BIN_DIR=${CMAKE_BINARY_DIR}/services")
+
+# Packet-level faults (docs/faults.md): the services split over two network namespaces joined by
+# a veth pair, packets delayed or dropped by nfq_delay on an iptables NFQUEUE (this kernel has no
+# netem). Needs root (CAP_NET_ADMIN), iproute2, iptables and libnetfilter-queue (deploy/setup.sh).
+# Without the library nfq_delay is not built and the tests fail saying so: they never skip.
+find_package(PkgConfig)
+if(PkgConfig_FOUND)
+  pkg_check_modules(NFQ IMPORTED_TARGET libnetfilter_queue)
+endif()
+set(BLF_NFQ_DELAY "")
+if(NFQ_FOUND)
+  add_executable(nfq_delay netns/nfq_delay.cpp)
+  target_link_libraries(nfq_delay PRIVATE PkgConfig::NFQ CLI11::CLI11 nlohmann_json::nlohmann_json
+                                          blf_warnings)
+  set(BLF_NFQ_DELAY $<TARGET_FILE:nfq_delay>)
+else()
+  message(STATUS "libnetfilter_queue not found: nfq_delay not built, the netns tests will fail "
+                 "(deploy/setup.sh installs libnetfilter-queue-dev)")
+endif()
+set(BLF_NETNS_TESTS
+  NfqDelay.test_udp_packets_are_held_for_the_delay
+  NfqDelay.test_seeded_loss_drops_the_same_packets
+  NetnsGuard.test_veth_profile_is_refused_outside_the_namespaces
+  PacketDelay.test_cyclonedds
+  PacketDelay.test_fastdds)
+blf_python_tests(test_netns netns 60 ${BLF_NETNS_TESTS}
+  DIRECTORY netns ENVIRONMENT "BLF_NFQ_DELAY=${BLF_NFQ_DELAY}")
+# Each test has its own namespaces (named by PID), but one measures latency: not side by side.
+foreach(t ${BLF_NETNS_TESTS})
+  set_tests_properties(netns.${t} PROPERTIES RESOURCE_LOCK blf_netns)
+endforeach()

@@ -9,7 +9,8 @@
   If this file is missing, misspelled or not parsed, Fast DDS only logs an error and runs with its
   builtin transports: every interface plus multicast. The bus (common/bus/fastdds) therefore
   refuses to start unless the loaded default participant profile has useBuiltinTransports=false
-  and only UDPv4 transports whitelisted to 127.0.0.1 (or SHM).
+  and only UDPv4 transports whitelisted to 127.0.0.1 (or SHM); another address only inside an
+  `ip netns` namespace (the packet-level fault tests, tests/netns).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>

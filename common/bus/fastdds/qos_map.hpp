@@ -9,9 +9,12 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 
 #include "bus/bus.hpp"
@@ -36,7 +39,24 @@ inline Duration_t to_duration(std::chrono::nanoseconds ns) {
                     static_cast<std::uint32_t>((ns - s).count()));
 }
 
+// True when this process runs in a network namespace made by `ip netns add` (listed in
+// /run/netns), such as the two tests/netns creates: only lo and a veth to each other, no route
+// off the machine. (PID 1's namespace is not always readable, even as root, so the host's
+// namespace is recognised by not being listed.)
+inline bool in_named_network_namespace() {
+  struct stat self {};
+  if (stat("/proc/self/ns/net", &self) != 0) return false;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/run/netns", ec)) {
+    struct stat ns {};
+    if (stat(e.path().c_str(), &ns) == 0 && ns.st_dev == self.st_dev && ns.st_ino == self.st_ino)
+      return true;
+  }
+  return false;
+}
+
 // Refuses a default participant QoS that could put traffic off the machine; "" when pinned.
+// A whitelist address other than loopback is accepted only inside such a namespace.
 inline std::string loopback_problem(const dds::DomainParticipantQos& q) {
   if (q.transport().use_builtin_transports)
     return "its default participant profile still uses the builtin transports (every interface "
@@ -49,8 +69,9 @@ inline std::string loopback_problem(const dds::DomainParticipantQos& q) {
     if (udp == nullptr) return "it declares a transport other than UDPv4 or SHM";
     if (udp->interfaceWhiteList.empty()) return "a UDPv4 transport has no interfaceWhiteList";
     for (const auto& iface : udp->interfaceWhiteList)
-      if (iface != "127.0.0.1" && iface != "lo")
-        return "a UDPv4 transport whitelists '" + iface + "', not 127.0.0.1";
+      if (iface != "127.0.0.1" && iface != "lo" && !in_named_network_namespace())
+        return "a UDPv4 transport whitelists '" + iface +
+               "', not 127.0.0.1 (other addresses only inside an `ip netns` namespace)";
   }
   return {};
 }

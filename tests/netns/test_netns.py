@@ -1,0 +1,156 @@
+"""Packet-level faults, black box (docs/faults.md, "Packet-level faults (network namespaces)").
+
+The plant runs in namespace A, the other four services in namespace B, joined by a veth pair; an
+iptables NFQUEUE rule in A hands every UDP packet leaving A's veth to nfq_delay, which holds it
+for the configured delay (or drops it). Real packets, real kernel, real DDS: nothing in the
+services knows. Needs root (CAP_NET_ADMIN): these tests fail, never skip, without it.
+"""
+import pathlib
+import statistics
+import subprocess
+import tempfile
+import unittest
+
+import netns_harness as nh
+from blf_testing import REALTIME_S1_OFF_PATH
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
+PROBE_PORT = 47001
+PROBE_MATCH = ("-p", "udp", "--dport", str(PROBE_PORT))  # only the probe's packets are queued
+
+
+class NfqDelay(unittest.TestCase):
+    """nfq_delay on its own: numbered UDP datagrams from A to B, one-way times on the shared
+    monotonic clock."""
+
+    def test_udp_packets_are_held_for_the_delay(self):
+        with tempfile.TemporaryDirectory(prefix="blf_nfq_") as tmp, nh.NetnsPair(tmp) as pair:
+            base = nh.udp_probe(pair, 200, port=PROBE_PORT)
+            nfq = pair.delay("a", 5.0, match=PROBE_MATCH)
+            held = nh.udp_probe(pair, 200, port=PROBE_PORT)
+            stats = nfq.stop()
+        self.assertEqual(len(base), 200)
+        self.assertEqual(len(held), 200)
+        # One constant delay keeps the order.
+        self.assertEqual([g[0] for g in held], list(range(200)))
+        one_way = lambda got: sorted((r - s) * 1e-6 for _, s, r in got)  # noqa: E731
+        b, d = one_way(base), one_way(held)
+        print(f"one-way UDP A->B: median {statistics.median(b):.3f} ms without nfq_delay, "
+              f"{statistics.median(d):.3f} ms with 5 ms (min {d[0]:.3f}, max {d[-1]:.3f}); "
+              f"nfq hold p50 {stats['hold_ms']['p50']:.3f} ms")
+        # No packet overtakes its hold; the median is the delay plus the queue's round trip
+        # (NFQUEUE to userspace and back: 50-150 us here).
+        self.assertGreaterEqual(d[0], 5.0)
+        self.assertAlmostEqual(statistics.median(d) - statistics.median(b), 5.0, delta=0.5)
+        self.assertEqual(stats["packets"], 200)
+        self.assertEqual(stats["accepted"], 200)
+        self.assertEqual(stats["dropped"], 0)
+        self.assertGreaterEqual(stats["hold_ms"]["min"], 5.0)
+        self.assertLess(stats["hold_ms"]["p50"], 5.5)
+        self.assertAlmostEqual(stats["hold_ms"]["total_s"], 200 * 5.0e-3, delta=200 * 0.5e-3)
+        self.assertEqual(stats["stopped_by"], "SIGTERM")
+
+    def test_seeded_loss_drops_the_same_packets(self):
+        runs = []
+        with tempfile.TemporaryDirectory(prefix="blf_nfq_") as tmp, nh.NetnsPair(tmp) as pair:
+            for seed in (7, 7, 8):
+                nfq = pair.delay("a", 0.0, loss=0.3, seed=seed, match=PROBE_MATCH)
+                got = nh.udp_probe(pair, 500, period_ms=0.5, port=PROBE_PORT, idle_s=0.5)
+                runs.append(({g[0] for g in got}, nfq.stop()))
+        for received, stats in runs:
+            self.assertEqual(stats["packets"], 500)
+            self.assertEqual(stats["accepted"], len(received))
+            self.assertEqual(stats["dropped"], 500 - len(received))
+            # 150 expected; binomial sd 10.2, so 4 sd either side.
+            self.assertGreater(stats["dropped"], 110)
+            self.assertLess(stats["dropped"], 190)
+        self.assertEqual(runs[0][0], runs[1][0], "the same seed drops the same packets")
+        self.assertNotEqual(runs[0][0], runs[2][0], "another seed drops others")
+
+
+class NetnsGuard(unittest.TestCase):
+    def test_veth_profile_is_refused_outside_the_namespaces(self):
+        """The Fast DDS guard accepts a veth address only inside an `ip netns` namespace: the
+        same profile in the host's namespace is refused before anything touches the network."""
+        with tempfile.TemporaryDirectory(prefix="blf_guard_") as tmp, nh.NetnsPair(tmp) as pair:
+            r = subprocess.run([str(nh.BIN / "perception"), "--scenario", str(S1), "--mode",
+                                "realtime", "--out", tmp, "--domain", str(nh.fresh_domain()),
+                                "--vendor", "fastdds"], env=pair.dds_env("a"),
+                               capture_output=True, text=True, timeout=30)
+        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+        self.assertIn(f"whitelists '{pair.ip['a']}', not 127.0.0.1 (other addresses only inside "
+                      "an `ip netns` namespace)", r.stdout + r.stderr)
+
+
+class PacketDelay(unittest.TestCase):
+    """S1 in real time (3 s, obstacle 4 off the path), plant_sim in A, the other four services in
+    B. Every packet the plant sends (VehicleState above all) leaves A through nfq_delay; what
+    comes back (ThrustTorque stays in B, RotorCommand enters A) is not delayed. The chain latency
+    the plant measures (VehicleState published -> RotorCommand received, on the monotonic clock
+    the namespaces share) must therefore rise by the one-way delay.
+
+    Bounds, from 8 paired runs per vendor on the 2-core dev VM with other work running (load
+    3-4.5; docs/faults.md). The rise of the p50 for a 2 ms delay was 1.98-2.08 ms (Cyclone) and
+    1.93-2.27 ms (Fast DDS). It is the delay, plus nfq_delay's release lateness (p50 20-45 us;
+    no packet is ever held less than the delay), plus the difference between the two runs' own
+    transport latency: baseline p50 0.22-0.37 ms (Cyclone), 0.29-0.49 ms (Fast DDS), delayed
+    2.24-2.36 and 2.33-2.59 ms. Pairing the extremes of those runs gives 1.84-2.30 ms; the bounds
+    are that range widened by about 0.1 ms: 1.75-2.40 ms.
+
+    The loop with 1-2 ms of extra delay between state and actuation is marginal: some runs
+    diverge (tilt beyond 89 deg), more often under load. That is a finding (docs/faults.md),
+    not this test's subject, so a diverged run is accepted when the plant says so and it
+    measured enough samples before it ended."""
+
+    DELAY_MS = 2.0
+    MIN_SAMPLES = 300
+
+    def fly(self, pair, out, vendor, delay_ms):
+        nfq = pair.delay("a", delay_ms)
+        flight = nh.fly(pair, out, S1, domain=nh.fresh_domain(), vendor=vendor,
+                        sets=["duration_s=3", REALTIME_S1_OFF_PATH[1]])
+        stats = nfq.stop()
+        self.assertEqual(flight.failures, [], flight.report())
+        m = flight.metrics
+        if flight.rc == 1:
+            self.assertTrue(m.get("diverged"), flight.report())
+            print(f"note: {vendor} with {delay_ms} ms diverged at t = {m['diverged_time_s']} s "
+                  f"({m['diverged_reason']})")
+        else:
+            self.assertEqual(flight.rc, 0, flight.report())
+        lat = flight.latency_ms()
+        self.assertGreater(lat["count"], self.MIN_SAMPLES, flight.report())
+        # VehicleState alone is one packet per plant step; nfq_delay lost none and held each
+        # for the delay.
+        self.assertGreater(stats["packets"], m["sim_steps"])
+        self.assertEqual(stats["dropped"], 0)
+        self.assertEqual(stats["verdict_errors"], 0)
+        self.assertEqual(stats["recv_enobufs"], 0)
+        self.assertEqual(stats["kernel"]["queue_dropped"], 0)
+        self.assertGreaterEqual(stats["hold_ms"]["min"], delay_ms)
+        return lat, stats
+
+    def check(self, vendor):
+        with tempfile.TemporaryDirectory(prefix="blf_netns_") as tmp, nh.NetnsPair(tmp) as pair:
+            base, _ = self.fly(pair, pathlib.Path(tmp) / "base", vendor, 0.0)
+            held, nfq = self.fly(pair, pathlib.Path(tmp) / "held", vendor, self.DELAY_MS)
+        rise = held["p50"] - base["p50"]
+        msg = (f"{vendor}: chain latency p50 {base['p50']:.3f} ms without delay, "
+               f"{held['p50']:.3f} ms with {self.DELAY_MS} ms: rise {rise:.3f} ms "
+               f"(p99 {base['p99']:.3f} -> {held['p99']:.3f} ms; nfq hold p50 "
+               f"{nfq['hold_ms']['p50']:.3f} ms, {nfq['packets']} packets)")
+        print(msg)
+        self.assertLess(base["p50"], 1.0, msg)  # three hops, well below a period
+        self.assertGreaterEqual(rise, self.DELAY_MS - 0.25, msg)
+        self.assertLessEqual(rise, self.DELAY_MS + 0.4, msg)
+
+    def test_cyclonedds(self):
+        self.check("cyclonedds")
+
+    def test_fastdds(self):
+        self.check("fastdds")
+
+
+if __name__ == "__main__":
+    unittest.main()
