@@ -17,8 +17,13 @@ add_library(blf_sim sim/stages.cpp sim/closed_loop.cpp sim/metrics.cpp sim/setup
 target_link_libraries(blf_sim PUBLIC blf_control blf_estimation blf_scenario PRIVATE blf_warnings)
 
 # Scenario files -> typed configuration (reads files; kept apart from the math).
-add_library(blf_scenario scenario/scenario.cpp scenario/yaml_reader.cpp)
-target_link_libraries(blf_scenario PUBLIC blf_model blf_control PRIVATE yaml-cpp blf_warnings)
+add_library(blf_scenario scenario/scenario.cpp scenario/yaml_reader.cpp scenario/faults_reader.cpp)
+target_link_libraries(blf_scenario PUBLIC blf_model blf_control blf_fault PRIVATE yaml-cpp blf_warnings)
+
+# Fault injection on a link (latency, loss, outages, duplication, reordering): pure, seeded.
+add_library(blf_fault fault/fault_model.cpp)
+target_include_directories(blf_fault PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(blf_fault PRIVATE blf_warnings)
 
 # The middleware seam. Services link blf_bus and see only bus/bus.hpp and blf::msg; each vendor
 # lives in its own folder and target, and only those targets see vendor or generated headers.

@@ -127,6 +127,10 @@ class RawCdrWriter {
   // Throws BusError if the payload does not deserialize as the topic's type.
   virtual void write(std::span<const std::uint8_t> cdr) = 0;
   virtual int matched_readers() const = 0;
+  // Blocks until every matched reliable reader has acknowledged all samples written, or the
+  // timeout passes (false). A replay ends with it: a writer deleted right after its last sample
+  // may not have delivered it.
+  virtual bool wait_acknowledged(std::chrono::nanoseconds timeout) = 0;
 };
 
 class Participant {

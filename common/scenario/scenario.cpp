@@ -13,6 +13,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "scenario/faults_reader.hpp"
 #include "scenario/yaml_reader.hpp"
 
 namespace blf {
@@ -151,7 +152,9 @@ GoalConfig read_goal(const Value& v) {
 // position_control; `defaults` receives obstacle_defaults (k2, c, exit_time_s).
 void read_position_control(const Value& v, Scenario& s, ObstacleConfig& defaults) {
   const Map m = v.map({"velocity_mode", "k1", "k2", "adapt_leak", "c1", "c2", "alpha_d_m_s",
-                       "tau2_s", "eps1", "fq_hat0", "z2_0_m_s", "obstacle_defaults"});
+                       "tau2_s", "eps1", "fq_hat0", "z2_0_m_s", "obstacle_defaults",
+                       "latency_compensation"});
+  m.get("latency_compensation", s.position_options.latency_compensation);
   if (auto mode = m.find("velocity_mode")) {
     s.velocity_mode = mode->choice({"known", "unknown"}) == "unknown"
                           ? ObstacleVelocityMode::kUnknown
@@ -288,7 +291,7 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
       Value(doc, "", origin)
           .map({"name", "description", "duration_s", "seed", "rates", "vehicle", "initial_state",
                 "disturbance", "goal", "obstacles", "position_control", "attitude_control", "fixes",
-                "chance_constraint", "perception", "output"});
+                "chance_constraint", "perception", "faults", "failsafe", "output"});
   Scenario s;
   const Value name = root.at("name");
   s.name = name.string();
@@ -322,6 +325,9 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
   if (auto fx = root.find("fixes")) s.fixes = read_fixes(*fx);
   if (auto cc = root.find("chance_constraint")) s.chance = read_chance(*cc);
   if (auto pe = root.find("perception")) s.perception = read_perception(*pe);
+  if (auto fa = root.find("faults")) s.faults = scenario_detail::read_faults(*fa);
+  if (s.faults.seed == 0) s.faults.seed = s.seed;
+  if (auto fs = root.find("failsafe")) s.failsafe = scenario_detail::read_failsafe(*fs);
   if (s.chance.enabled) {
     for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
       if (!s.obstacles[i].semi_axes_m) {

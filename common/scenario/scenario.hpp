@@ -10,6 +10,7 @@
 
 #include "control/amfc_attitude.hpp"
 #include "control/blf_position.hpp"
+#include "fault/fault_model.hpp"
 #include "model/quadrotor.hpp"
 #include "model/signal.hpp"
 
@@ -86,6 +87,33 @@ struct PerceptionConfig {
   double accel_noise_m_s2 = 1.0;           // white-acceleration std of the CV Kalman model
 };
 
+// What each consumer does when an input goes stale (docs/faults.md). Ages are in the time of
+// the run: simulated in lockstep, wall clock in real time.
+struct FailsafeConfig {
+  // attitude_control, on a stale AttitudeSetpoint: level at hover thrust, then descend.
+  double attitude_setpoint_timeout_s = 0.05;  // 10 position periods at 200 Hz
+  double attitude_descend_after_s = 1.0;      // age at which the descent starts
+  double descend_rate_m_s = 0.5;              // bounded descent speed
+  double descend_gain_1_s = 2.0;              // vertical speed loop gain
+  // mixer, on a stale ThrustTorque: hover thrust, zero torque; optionally motors off later.
+  double mixer_input_timeout_s = 0.02;  // 20 attitude periods
+  double mixer_motors_off_after_s = 0.0;  // 0 = never (Crazyflie: 2 s)
+  // position_control, on stale tracks: predict with the last velocity and grow the covariance
+  // (CV process noise); older than this, the track is a worst-case obstacle and the vehicle holds.
+  double track_hold_after_s = 0.5;
+  // Worst case: R_i grows at this rate past the limit, up to the cap. 0.5 m/s diverged S2 when
+  // the outage began during the barrier contact (docs/faults.md).
+  double stale_radius_growth_m_s = 0.1;
+  double stale_radius_max_growth_m = 0.5;
+};
+
+// Options of the position controller that are not in the paper.
+struct PositionOptions {
+  // Predict the vehicle state forward by the age of the VehicleState it uses (the stamps carry
+  // it): p += v * age. Off by default (the paper has no latency).
+  bool latency_compensation = false;
+};
+
 struct OutputConfig {
   int trajectory_decimation = 10;  // write every N-th plant step to trajectory.csv
 };
@@ -107,6 +135,9 @@ struct Scenario {
   FixesConfig fixes;
   ChanceConstraintConfig chance;
   PerceptionConfig perception;
+  fault::FaultConfig faults;  // empty: no injected faults
+  FailsafeConfig failsafe;
+  PositionOptions position_options;
   OutputConfig output;
 };
 

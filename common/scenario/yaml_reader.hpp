@@ -54,6 +54,7 @@ class Value {
   const std::string& path() const { return path_; }
   const std::string& origin() const { return origin_; }
   bool is_null() const { return !node_.IsDefined() || node_.IsNull(); }
+  bool is_map() const { return node_.IsMap(); }
 
   // Throws ScenarioError(origin, path, problem). The root's path reads "<root>".
   [[noreturn]] void fail(const std::string& problem) const;

@@ -1,10 +1,12 @@
 #pragma once
 // The whole flight in one process: the five stages run at their own rates with zero-order hold
-// in between, in the order the distributed system runs them in lockstep.
+// in between, in the order the distributed system runs them in lockstep. Each input passes
+// through its link's faults; without faults every message is delivered at once.
 #include <functional>
 #include <vector>
 
 #include "scenario/scenario.hpp"
+#include "sim/links.hpp"
 #include "sim/metrics.hpp"
 #include "sim/stages.hpp"
 
@@ -35,6 +37,11 @@ class ClosedLoopSimulation {
   void run(const std::function<void(const StepRecord&)>& on_step = {});
 
   const RunMetrics& metrics() const { return metrics_.result(); }
+  // Injected faults per faulty link, and the failsafe history of each consumer.
+  std::vector<LinkReport> fault_report() const { return links_.report(); }
+  const FailsafeLog& position_failsafe() const { return position_.failsafe(); }
+  const FailsafeLog& attitude_failsafe() const { return attitude_.failsafe(); }
+  const FailsafeLog& mixer_failsafe() const { return mixer_.failsafe(); }
 
  private:
   const Scenario& s_;
@@ -43,6 +50,7 @@ class ClosedLoopSimulation {
   PositionStage position_;
   AttitudeStage attitude_;
   MixerStage mixer_;
+  InProcessLinks links_;
   MetricsAccumulator metrics_;
 };
 

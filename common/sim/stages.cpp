@@ -1,5 +1,8 @@
 #include "sim/stages.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "control/chance_radius.hpp"
 
 namespace blf {
@@ -19,12 +22,40 @@ std::vector<ObstacleSample> PlantStage::obstacle_truth(double t) const {
   return out;
 }
 
+const char* failsafe_name(FailsafeState s) {
+  switch (s) {
+    case FailsafeState::kNone:
+      return "none";
+    case FailsafeState::kLevelHover:
+      return "level_hover";
+    case FailsafeState::kDescend:
+      return "descend";
+    case FailsafeState::kMixerHover:
+      return "mixer_hover";
+    case FailsafeState::kMotorsOff:
+      return "motors_off";
+    case FailsafeState::kTrackHold:
+      return "track_hold";
+  }
+  return "unknown";
+}
+
+std::vector<TrackEstimate> prior_tracks(const Scenario& s) {
+  std::vector<TrackEstimate> out(s.obstacles.size());
+  for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
+    out[i].position_m = obstacle_position(s.obstacles[i], 0.0);
+    out[i].velocity_m_s = obstacle_velocity(s.obstacles[i], 0.0);
+    out[i].position_cov_m2 = s.obstacles[i].position_cov_m2;
+  }
+  return out;
+}
+
 PerceptionStage::PerceptionStage(const Scenario& s)
     : s_(s),
       noiseless_(s.perception.measurement_cov_m2.isZero()),
       rng_(s.seed),
       noise_factor_(s.perception.measurement_cov_m2),
-      tracks_(s.obstacles.size()) {
+      tracks_(prior_tracks(s)) {
   for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
     filters_.emplace_back(s.perception.measurement_cov_m2, s.perception.accel_noise_m_s2);
   }
@@ -32,24 +63,26 @@ PerceptionStage::PerceptionStage(const Scenario& s)
 
 const std::vector<TrackEstimate>& PerceptionStage::update(
     double t, const std::vector<ObstacleSample>& truth) {
-  std::normal_distribution<double> n01(0.0, 1.0);
-  for (std::size_t i = 0; i < truth.size(); ++i) {
-    TrackEstimate& tr = tracks_[i];
-    tr.stamp_s = t;
-    if (noiseless_) {
-      tr.position_m = truth[i].position_m;
-      tr.velocity_m_s = truth[i].velocity_m_s;
-      tr.position_cov_m2 = s_.obstacles[i].position_cov_m2;
-      continue;
-    }
-    const Vec3 white(n01(rng_), n01(rng_), n01(rng_));
-    filters_[i].update(t, truth[i].position_m + noise_factor_.matrixL() * white);
-    tr.position_m = filters_[i].position();
-    tr.velocity_m_s = filters_[i].velocity();
-    tr.position_cov_m2 = filters_[i].position_cov();
-    tr.velocity_cov_m2_s2 = filters_[i].velocity_cov();
-  }
+  for (std::size_t i = 0; i < truth.size(); ++i) measure(i, t, truth[i]);
   return tracks_;
+}
+
+const TrackEstimate& PerceptionStage::measure(std::size_t i, double t, const ObstacleSample& truth) {
+  TrackEstimate& tr = tracks_[i];
+  tr.stamp_s = t;
+  if (noiseless_) {
+    tr.position_m = truth.position_m;
+    tr.velocity_m_s = truth.velocity_m_s;
+    tr.position_cov_m2 = s_.obstacles[i].position_cov_m2;
+    return tr;
+  }
+  const Vec3 white(n01_(rng_), n01_(rng_), n01_(rng_));
+  filters_[i].update(t, truth.position_m + noise_factor_.matrixL() * white);
+  tr.position_m = filters_[i].position();
+  tr.velocity_m_s = filters_[i].velocity();
+  tr.position_cov_m2 = filters_[i].position_cov();
+  tr.velocity_cov_m2_s2 = filters_[i].velocity_cov();
+  return tr;
 }
 
 PositionStage::PositionStage(const Scenario& s)
@@ -67,21 +100,39 @@ void PositionStage::set_goal(std::vector<Vec3> waypoints_m, double tolerance_m, 
   yaw_rad_ = yaw_rad;
 }
 
-const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x,
+const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x_in,
+                                              double state_time_s,
                                               const std::vector<TrackEstimate>& tracks,
                                               const Mat3& vehicle_cov) {
+  QuadState x = x_in;
+  if (s_.position_options.latency_compensation) {
+    x.position_m += x.velocity_m_s * (t - state_time_s);  // constant velocity over the age
+  }
+  const FailsafeConfig& fs = s_.failsafe;
+  const double q = s_.perception.accel_noise_m_s2;
+  bool stale = false;
   for (std::size_t i = 0; i < s_.obstacles.size(); ++i) {
     const ObstacleConfig& oc = s_.obstacles[i];
     const TrackEstimate& tr = tracks[i];
+    const double age = t - tr.stamp_s;
     SafetyRadius r = safety_radius(s_, oc, t);
-    if (s_.chance.enabled) {  // Prop. 1 with the covariances perception reports
+    if (s_.chance.enabled) {  // Prop. 1 with the covariance predicted to t (CV process noise)
+      const Mat3 cov = tr.position_cov_m2 + age * age * tr.velocity_cov_m2_s2 +
+                       (q * q * age * age * age / 3.0) * Mat3::Identity();
       r = {chance_constrained_radius(*oc.semi_axes_m, s_.chance.vehicle_radius_m, vehicle_cov,
-                                     tr.position_cov_m2, s_.chance.delta),
+                                     cov, s_.chance.delta),
            0.0};
+    }
+    if (age > fs.track_hold_after_s) {  // worst case: the unseen obstacle may have come closer
+      stale = true;
+      const double growth = fs.stale_radius_growth_m_s * (age - fs.track_hold_after_s);
+      const bool capped = growth >= fs.stale_radius_max_growth_m;
+      r.radius_m += capped ? fs.stale_radius_max_growth_m : growth;
+      r.rate_m_s += capped ? 0.0 : fs.stale_radius_growth_m_s;
     }
     radii_[i] = r.radius_m;
     // Between track updates, each track is predicted forward with its velocity estimate.
-    inputs_[i] = {tr.position_m + tr.velocity_m_s * (t - tr.stamp_s),
+    inputs_[i] = {tr.position_m + tr.velocity_m_s * age,
                   tr.velocity_m_s,
                   r.radius_m,
                   r.rate_m_s,
@@ -89,18 +140,71 @@ const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x,
                   oc.c,
                   oc.exit_time_s};
   }
-  const Vec3& x_d = waypoints_.update(x.position_m);
+  if (stale && failsafe_.state() != FailsafeState::kTrackHold) hold_position_m_ = x.position_m;
+  failsafe_.set(t, stale ? FailsafeState::kTrackHold : FailsafeState::kNone);
+  const Vec3 x_d = stale ? hold_position_m_ : waypoints_.update(x.position_m);
   const BlfTerms& terms = blf_.update(t, dt_, x.position_m, x.velocity_m_s, x_d, inputs_);
   setpoint_ = extract_attitude(extraction_, terms.u_N, yaw_rad_);
   return setpoint_;
 }
 
 AttitudeStage::AttitudeStage(const Scenario& s)
-    : dt_(static_cast<double>(loop_divisors(s.rates).attitude) / s.rates.plant_hz),
-      amfc_(make_amfc_params(s)) {}
+    : s_(s),
+      dt_(static_cast<double>(loop_divisors(s.rates).attitude) / s.rates.plant_hz),
+      amfc_(make_amfc_params(s)),
+      last_yaw_rad_(s.goal.yaw_rad) {}
 
 Wrench AttitudeStage::update(const AttitudeSetpoint& sp, const QuadState& x) {
   return {sp.thrust_N, amfc_.update(dt_, sp.euler_rad, x.euler_rad, x.body_rate_rad_s)};
+}
+
+Wrench AttitudeStage::update(double t, const AttitudeSetpoint* sp, double sp_time_s,
+                             const QuadState& x) {
+  const FailsafeConfig& fs = s_.failsafe;
+  const double age = sp != nullptr ? t - sp_time_s : t;  // none yet: stale since t = 0, and at
+                                                          // least level hover
+  FailsafeState want = FailsafeState::kNone;
+  if (age > fs.attitude_descend_after_s) {
+    want = FailsafeState::kDescend;
+  } else if (age > fs.attitude_setpoint_timeout_s || sp == nullptr) {
+    want = FailsafeState::kLevelHover;
+  }
+  failsafe_.set(t, want);
+  if (want == FailsafeState::kNone) {
+    last_yaw_rad_ = sp->euler_rad.z();
+    return update(*sp, x);
+  }
+  // Level at the last commanded yaw; hover thrust (tilt-compensated), plus a vertical speed loop
+  // towards -descend_rate_m_s once descending.
+  const double m = s_.vehicle.mass_kg, g = s_.vehicle.gravity_m_s2;
+  const double vz_ref = want == FailsafeState::kDescend ? -fs.descend_rate_m_s : 0.0;
+  const double tilt = std::max(std::cos(x.euler_rad.x()) * std::cos(x.euler_rad.y()), 0.5);
+  double thrust = m * (g + fs.descend_gain_1_s * (vz_ref - x.velocity_m_s.z())) / tilt;
+  thrust = std::clamp(thrust, 0.2 * m * g, 2.0 * m * g);
+  AttitudeSetpoint level;
+  level.thrust_N = thrust;
+  level.euler_rad = Vec3(0.0, 0.0, last_yaw_rad_);
+  return update(level, x);
+}
+
+MixerOutput MixerStage::update(double t, const Wrench* w, double w_time_s) {
+  const FailsafeConfig& fs = s_.failsafe;
+  const double age = w != nullptr ? t - w_time_s : t;
+  FailsafeState want = FailsafeState::kNone;
+  if (fs.mixer_motors_off_after_s > 0.0 && age > fs.mixer_motors_off_after_s) {
+    want = FailsafeState::kMotorsOff;
+  } else if (age > fs.mixer_input_timeout_s || w == nullptr) {
+    want = FailsafeState::kMixerHover;
+  }
+  failsafe_.set(t, want);
+  switch (want) {
+    case FailsafeState::kMotorsOff:
+      return MixerOutput{};  // rotors stopped
+    case FailsafeState::kMixerHover:
+      return mix(geometry_, {s_.vehicle.mass_kg * s_.vehicle.gravity_m_s2, Vec3::Zero()});
+    default:
+      return mix(geometry_, *w);
+  }
 }
 
 }  // namespace blf

@@ -12,6 +12,7 @@
 #include "control/waypoints.hpp"
 #include "estimation/cv_kalman.hpp"
 #include "scenario/scenario.hpp"
+#include "sim/failsafe.hpp"
 #include "sim/setup.hpp"
 
 namespace blf {
@@ -58,26 +59,44 @@ class PerceptionStage {
  public:
   explicit PerceptionStage(const Scenario& s);
   const std::vector<TrackEstimate>& update(double t, const std::vector<ObstacleSample>& truth);
+  // One measurement of obstacle i (scenario order) taken at time t [s].
+  const TrackEstimate& measure(std::size_t i, double t, const ObstacleSample& truth);
+  // The latest track of each obstacle; before its first measurement, the prior.
+  const std::vector<TrackEstimate>& tracks() const { return tracks_; }
   const Mat3& vehicle_position_cov() const { return s_.chance.vehicle_position_cov_m2; }
 
  private:
   const Scenario& s_;
   bool noiseless_;
   std::mt19937_64 rng_;
+  std::normal_distribution<double> n01_{0.0, 1.0};
   Eigen::LLT<Mat3> noise_factor_;
   std::vector<CvKalmanTrack> filters_;
   std::vector<TrackEstimate> tracks_;
 };
+
+// What is known of the obstacles before any measurement: the scenario's initial positions and
+// velocities, stamped t = 0, with their configured covariance.
+std::vector<TrackEstimate> prior_tracks(const Scenario& s);
 
 class PositionStage {
  public:
   explicit PositionStage(const Scenario& s);
   // Replaces the waypoint sequence (NavigationGoal); the scenario's goal is the default.
   void set_goal(std::vector<Vec3> waypoints_m, double tolerance_m, double yaw_rad);
-  // BLF update at time t from the vehicle state and the tracks (predicted forward to t).
-  const AttitudeSetpoint& update(double t, const QuadState& state,
+  // BLF update at time t [s] from the vehicle state of time state_time_s (older than t under
+  // latency; predicted forward when position_options.latency_compensation is on) and the tracks,
+  // each predicted forward from its stamp to t. A track older than failsafe.track_hold_after_s
+  // becomes a worst-case obstacle and the vehicle holds its position (docs/faults.md).
+  const AttitudeSetpoint& update(double t, const QuadState& state, double state_time_s,
                                  const std::vector<TrackEstimate>& tracks,
                                  const Mat3& vehicle_position_cov_m2);
+  const AttitudeSetpoint& update(double t, const QuadState& state,
+                                 const std::vector<TrackEstimate>& tracks,
+                                 const Mat3& vehicle_position_cov_m2) {
+    return update(t, state, t, tracks, vehicle_position_cov_m2);
+  }
+  const FailsafeLog& failsafe() const { return failsafe_; }
   const BlfTerms& terms() const { return blf_.last_terms(); }
   double fq_hat() const { return blf_.fq_hat(); }
   const std::vector<double>& radii() const { return radii_; }
@@ -93,25 +112,42 @@ class PositionStage {
   std::vector<BlfPositionController::ObstacleInput> inputs_;
   std::vector<double> radii_;
   AttitudeSetpoint setpoint_;
+  FailsafeLog failsafe_;
+  Vec3 hold_position_m_ = Vec3::Zero();
 };
 
 class AttitudeStage {
  public:
   explicit AttitudeStage(const Scenario& s);
   Wrench update(const AttitudeSetpoint& sp, const QuadState& state);
+  // At time t [s] with the setpoint of time sp_time_s (none yet: nullptr). A setpoint older than
+  // failsafe.attitude_setpoint_timeout_s is replaced by level hover, and after
+  // attitude_descend_after_s by a descent at descend_rate_m_s.
+  Wrench update(double t, const AttitudeSetpoint* sp, double sp_time_s, const QuadState& state);
+  const FailsafeLog& failsafe() const { return failsafe_; }
 
  private:
+  const Scenario& s_;
   double dt_;
   AmfcAttitudeController amfc_;
+  FailsafeLog failsafe_;
+  double last_yaw_rad_;
 };
 
 class MixerStage {
  public:
-  explicit MixerStage(const Scenario& s) : geometry_(make_mixer_geometry(s)) {}
+  explicit MixerStage(const Scenario& s) : s_(s), geometry_(make_mixer_geometry(s)) {}
   MixerOutput update(const Wrench& w) const { return mix(geometry_, w); }
+  // At time t [s] with the thrust/torque of time w_time_s (none yet: nullptr): older than
+  // failsafe.mixer_input_timeout_s gives hover thrust with zero torque, and after
+  // mixer_motors_off_after_s (when > 0) stopped rotors.
+  MixerOutput update(double t, const Wrench* w, double w_time_s);
+  const FailsafeLog& failsafe() const { return failsafe_; }
 
  private:
+  const Scenario& s_;
   RotorGeometry geometry_;
+  FailsafeLog failsafe_;
 };
 
 }  // namespace blf

@@ -87,6 +87,48 @@ nlohmann::json metrics_to_json(const Scenario& s, const RunMetrics& m, double wa
   return j;
 }
 
+nlohmann::json fault_counters_to_json(const fault::FaultCounters& c) {
+  return {{"messages", c.messages},
+          {"delivered", c.delivered},
+          {"dropped", c.dropped()},
+          {"dropped_random", c.dropped_random},
+          {"dropped_burst", c.dropped_burst},
+          {"dropped_outage", c.dropped_outage},
+          {"duplicated", c.duplicated},
+          {"reordered", c.reordered},
+          {"delayed", c.delayed},
+          {"mean_latency_ms", c.messages > c.dropped()
+                                  ? 1e3 * c.sum_latency_s / static_cast<double>(c.messages - c.dropped())
+                                  : 0.0},
+          {"max_latency_ms", 1e3 * c.max_latency_s}};
+}
+
+nlohmann::json failsafe_to_json(const FailsafeLog& log) {
+  nlohmann::json tr = nlohmann::json::array();
+  for (const FailsafeTransition& t : log.transitions()) {
+    if (tr.size() >= 100) break;  // the count below is complete; the list is for reading
+    tr.push_back({{"t_s", t.t_s}, {"from", failsafe_name(t.from)}, {"to", failsafe_name(t.to)}});
+  }
+  return {{"activations", log.activations()},
+          {"transitions", log.transitions().size()},
+          {"final_state", failsafe_name(log.state())},
+          {"first_transitions", tr}};
+}
+
+void add_fault_reports(nlohmann::json& j, const ClosedLoopSimulation& sim) {
+  j["faults"] = nlohmann::json::object();
+  for (const LinkReport& r : sim.fault_report()) {
+    j["faults"][r.topic + ">" + r.reader] = fault_counters_to_json(r.counters);
+  }
+  j["failsafe"] = {{"position_control", failsafe_to_json(sim.position_failsafe())},
+                   {"attitude_control", failsafe_to_json(sim.attitude_failsafe())},
+                   {"mixer", failsafe_to_json(sim.mixer_failsafe())}};
+  long total = 0;
+  for (const auto* log : {&sim.position_failsafe(), &sim.attitude_failsafe(), &sim.mixer_failsafe()})
+    total += log->activations();
+  j["failsafe_activations"] = total;
+}
+
 void print_summary(const RunMetrics& m, double wall_s) {
   std::printf("simulated %.3f s in %.3f s wall (%.0fx real time), %ld plant steps\n", m.duration_s,
               wall_s, wall_s > 0 ? m.duration_s / wall_s : 0.0, m.sim_steps);

@@ -25,6 +25,13 @@ class TrajectoryCsv {
 nlohmann::json metrics_to_json(const Scenario& s, const RunMetrics& m, double wall_time_s,
                                const std::string& mode);
 
+// One link's injected-fault counters, as metrics.json reports them under "faults".
+nlohmann::json fault_counters_to_json(const fault::FaultCounters& c);
+// One consumer's failsafe history, as metrics.json reports it under "failsafe".
+nlohmann::json failsafe_to_json(const FailsafeLog& log);
+// The in-process run's "faults" and "failsafe" blocks.
+void add_fault_reports(nlohmann::json& j, const ClosedLoopSimulation& sim);
+
 // The human summary printed at the end of a run.
 void print_summary(const RunMetrics& m, double wall_time_s);
 

@@ -72,8 +72,9 @@ int main(int argc, char** argv) {
     if (tty && last_report != start) std::fputc('\n', stderr);
     const double wall = std::chrono::duration<double>(clock::now() - start).count();
     const blf::RunMetrics& m = sim.metrics();
-    std::ofstream(out / "metrics.json")
-        << metrics_to_json(scenario, m, wall, "inprocess").dump(2) << '\n';
+    nlohmann::json j = metrics_to_json(scenario, m, wall, "inprocess");
+    add_fault_reports(j, sim);
+    std::ofstream(out / "metrics.json") << j.dump(2) << '\n';
     blf::print_summary(m, wall);
     return m.diverged ? 1 : 0;
   } catch (const std::exception& e) {

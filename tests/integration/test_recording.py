@@ -160,27 +160,39 @@ class Replay(unittest.TestCase):
             common = ["--scenario", str(S1), "--set", "duration_s=3", "--mode", "lockstep",
                       "--vendor", "fastdds", "--domain", domain]
             env = dds_env()
-            pc = subprocess.Popen([str(BIN / "position_control"), *common, "--out", str(tmp / "pc")],
+            # --recorded: its writers wait for the recorder's readers (AttitudeSetpoint also for
+            # the replay's pace reader) before it reports ready, so the recorder misses no step.
+            pc = subprocess.Popen([str(BIN / "position_control"), *common, "--recorded",
+                                   "--out", str(tmp / "pc")],
                                   env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             recorder = subprocess.Popen(
                 [str(BIN / "recorder"), *common, "--out", str(tmp / "rec2"),
-                 "--topics", "AttitudeSetpoint"],
+                 "--topics", "AttitudeSetpoint,ControllerDiagnostics"],
                 env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            t0 = time.monotonic()
             try:
                 rc, out = rec("replay", tmp / "orig" / "recording.mcap", "--vendor", "fastdds",
                               "--domain", domain, "--fast", "--paced-by", "AttitudeSetpoint",
                               "--wait-ready", "position_control,recorder",
                               "--topics", "VehicleState,ObstacleTrack,NavigationGoal,ServiceStatus")
-                self.assertEqual(rc, 0, out)
-                pc_out, _ = pc.communicate(timeout=60)
-                rec_out, _ = recorder.communicate(timeout=60)
+                t_replay = time.monotonic() - t0
+                if rc == 0:
+                    pc.wait(timeout=60)
+                    recorder.wait(timeout=60)
             finally:
                 for p in (pc, recorder):
                     if p.poll() is None:
                         p.kill()
                         p.wait()
-            self.assertEqual(pc.returncode, 0, pc_out)
-            self.assertEqual(recorder.returncode, 0, rec_out)
+            logs = (f"replay ({t_replay:.1f} s): {out}\n--- position_control\n{pc.stdout.read()}"
+                    f"\n--- recorder\n{recorder.stdout.read()}")
+            pc.stdout.close()
+            recorder.stdout.close()
+            self.assertEqual(rc, 0, logs)
+            self.assertEqual(pc.returncode, 0, logs)
+            self.assertEqual(recorder.returncode, 0, logs)
+            # Paced replay of 3 s of flight takes a few seconds; a 20 s stall is an input timeout.
+            self.assertLess(time.monotonic() - t0, 15, logs)
             for name in ("orig", "rec2"):
                 rc, out = rec("export", tmp / (name if name == "rec2" else "orig") / "recording.mcap",
                               "--out", tmp / f"{name}_csv", "--topics", "AttitudeSetpoint")
@@ -188,7 +200,9 @@ class Replay(unittest.TestCase):
             a = rows(tmp / "orig_csv" / "AttitudeSetpoint.csv")
             b = rows(tmp / "rec2_csv" / "AttitudeSetpoint.csv")
             self.assertEqual(len(a), 600)  # 3 s at 200 Hz
-            self.assertEqual(len(a), len(b))
+            steps_a = [r["stamp.sim_step"] for r in a]
+            steps_b = {r["stamp.sim_step"] for r in b}
+            self.assertEqual(len(a), len(b), [k for k in steps_a if k not in steps_b][:10])
             drop = {"log_time_ns", "publish_time_ns"}
             for ra, rb in zip(a, b):
                 self.assertEqual({k: v for k, v in ra.items() if k not in drop},

@@ -157,6 +157,10 @@ class CycCdrWriter final : public RawCdrWriter, WriterBase {
     if (rc != DDS_RETCODE_OK) fail("write failed on", ctx_.topic.c_str(), rc);
   }
   int matched_readers() const override { return matched(); }
+  bool wait_acknowledged(std::chrono::nanoseconds timeout) override {
+    return dds_wait_for_acks(writer_, static_cast<dds_duration_t>(timeout.count())) ==
+           DDS_RETCODE_OK;
+  }
 
  private:
   // A serdata of the recorded bytes, or BusError if they are not a plain CDR (XCDR1) encoding

@@ -163,6 +163,12 @@ class FastCdrWriter final : public RawCdrWriter, WriterBase {
     publish(&d);
   }
   int matched_readers() const override { return matched(); }
+  bool wait_acknowledged(std::chrono::nanoseconds timeout) override {
+    const auto s = std::chrono::duration_cast<std::chrono::seconds>(timeout);
+    const eprosima::fastrtps::Duration_t d(static_cast<std::int32_t>(s.count()),
+                                           static_cast<std::uint32_t>((timeout - s).count()));
+    return w_->wait_for_acknowledgments(d) == ReturnCode_t::RETCODE_OK;
+  }
 };
 
 }  // namespace blf::bus::fastdds_impl
