@@ -20,5 +20,12 @@ endforeach()
 add_executable(recorder recorder/main.cpp)
 target_link_libraries(recorder PRIVATE blf_service blf_mcap blf_warnings)
 
+# blf_rec's info, export and recover as functions (no DDS): the tool, its unit tests and its
+# fuzzer (tests/fuzz) use them.
+add_library(blf_rec_commands blf_rec/commands.cpp)
+target_include_directories(blf_rec_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(blf_rec_commands PUBLIC blf_mcap blf_msgs PRIVATE blf_warnings)
+
 add_executable(blf_rec blf_rec/main.cpp)
-target_link_libraries(blf_rec PRIVATE blf_service blf_mcap CLI11::CLI11 blf_warnings)
+target_link_libraries(blf_rec PRIVATE blf_rec_commands blf_service blf_mcap CLI11::CLI11
+                                      blf_warnings)

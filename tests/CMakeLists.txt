@@ -7,8 +7,10 @@ add_executable(unit_tests
   unit/blf_identity_test.cpp
   unit/estimation_test.cpp
   unit/mcap_test.cpp
+  unit/blf_rec_test.cpp
 )
-target_link_libraries(unit_tests PRIVATE blf_sim blf_scenario blf_mcap GTest::gtest_main blf_warnings)
+target_link_libraries(unit_tests PRIVATE blf_sim blf_scenario blf_mcap blf_rec_commands
+                                         GTest::gtest_main blf_warnings)
 target_compile_definitions(unit_tests PRIVATE
   BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
 gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60)
@@ -17,7 +19,13 @@ gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60)
 # g++), a bounded run on seeds from our writer; stops by itself.
 add_test(NAME fuzz.mcap_reader COMMAND ${PROJECT_SOURCE_DIR}/tests/fuzz/run_fuzz.sh ${CMAKE_BINARY_DIR}/fuzz)
 set_tests_properties(fuzz.mcap_reader PROPERTIES LABELS fuzz TIMEOUT 180
-                     ENVIRONMENT "FUZZ_SECONDS=60;FUZZ_BUDGET=150")
+                     ENVIRONMENT "FUZZ_SECONDS=60;FUZZ_BUDGET=150" RESOURCE_LOCK blf_fuzz_dir)
+# The same on blf_rec's info, export (CDR decoding by the recorded schema into CSV) and recover
+# (services/blf_rec/commands.hpp). Shares build/fuzz with the test above, hence the lock.
+add_test(NAME fuzz.blf_rec
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/fuzz/run_fuzz.sh ${CMAKE_BINARY_DIR}/fuzz blf_rec)
+set_tests_properties(fuzz.blf_rec PROPERTIES LABELS fuzz TIMEOUT 180
+                     ENVIRONMENT "FUZZ_SECONDS=60;FUZZ_BUDGET=150" RESOURCE_LOCK blf_fuzz_dir)
 
 # Scenario tests: the paper's claims on S1-S3, flown in-process.
 add_executable(scenario_tests scenario/paper_scenarios_test.cpp)

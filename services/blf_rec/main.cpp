@@ -8,19 +8,16 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <iostream>
 #include <map>
 #include <set>
 #include <sstream>
 
+#include "blf_rec/commands.hpp"
 #include "bus/bus.hpp"
 #include "cdr_codec.hpp"
 #include "common/service.hpp"
 #include "idl_text.hpp"
 #include "mcap/mcap_reader.hpp"
-#include "mcap/recover.hpp"
 #include "runtime/clock.hpp"
 #include "runtime/signals.hpp"
 
@@ -35,95 +32,6 @@ std::set<std::string> split(const std::string& csv) {
     if (!t.empty()) out.insert(t);
   }
   return out;
-}
-
-int info(const std::string& file) {
-  mcap::McapReader r(file);
-  const mcap::ScanResult s = r.scan();
-  const double span =
-      s.message_count ? static_cast<double>(s.message_end_time - s.message_start_time) * 1e-9 : 0.0;
-  std::printf("%s: %llu messages in %u chunks, %.3f s, library '%s'\n", file.c_str(),
-              static_cast<unsigned long long>(s.message_count), s.chunk_count, span,
-              r.header().library.c_str());
-  std::printf("%-24s %-36s %10s %10s\n", "topic", "type", "messages", "rate[Hz]");
-  for (const auto& [id, ch] : r.channels()) {
-    const auto it = s.channel_message_counts.find(id);
-    const std::uint64_t n = it == s.channel_message_counts.end() ? 0 : it->second;
-    const auto schema = r.schemas().find(ch.schema_id);
-    std::printf("%-24s %-36s %10llu %10.1f\n", ch.topic.c_str(),
-                schema == r.schemas().end() ? "-" : schema->second.name.c_str(),
-                static_cast<unsigned long long>(n), span > 0 ? static_cast<double>(n) / span : 0.0);
-  }
-  return 0;
-}
-
-// Per schema name: CSV header and row writers for its blf::msg type.
-struct Codec {
-  std::function<void(std::ostream&)> header;
-  std::function<void(std::span<const std::uint8_t>, std::ostream&)> row;
-};
-
-std::map<std::string, Codec> codecs() {
-  std::map<std::string, Codec> c;
-#define BLF_CODEC(Type, TypeName)                                                     \
-  c[TypeName] = {[](std::ostream& o) {                                                \
-                   std::vector<std::string> cols;                                     \
-                   msg::csv_header(static_cast<const msg::Type*>(nullptr), "", cols); \
-                   o << "log_time_ns,publish_time_ns";                                \
-                   for (const auto& col : cols) o << ',' << col;                      \
-                   o << '\n';                                                         \
-                 },                                                                   \
-                 [](std::span<const std::uint8_t> data, std::ostream& o) {            \
-                   msg::Type m;                                                       \
-                   msg::CdrReader rd(data);                                           \
-                   msg::decode(rd, m);                                                \
-                   msg::csv_row(m, o);                                                \
-                 }};
-  BLF_FOR_EACH_TOPIC_TYPE_NAME(BLF_CODEC)
-#undef BLF_CODEC
-  return c;
-}
-
-int export_csv(const std::string& file, const std::string& out, const std::string& topics) {
-  mcap::McapReader r(file);
-  const auto wanted = split(topics);
-  const auto all = codecs();
-  std::filesystem::create_directories(out);
-  std::map<std::uint16_t, std::pair<std::unique_ptr<std::ofstream>, const Codec*>> sinks;
-  for (const auto& [id, ch] : r.channels()) {
-    if (!wanted.empty() && !wanted.count(ch.topic)) continue;
-    const auto schema = r.schemas().find(ch.schema_id);
-    const auto codec = schema == r.schemas().end() ? all.end() : all.find(schema->second.name);
-    if (codec == all.end() || ch.message_encoding != "cdr") {
-      std::fprintf(stderr, "export: skipping %s (no decoder for its schema)\n", ch.topic.c_str());
-      continue;
-    }
-    auto f = std::make_unique<std::ofstream>(std::filesystem::path(out) / (ch.topic + ".csv"));
-    f->precision(17);
-    codec->second.header(*f);
-    sinks[id] = {std::move(f), &codec->second};
-  }
-  std::uint64_t rows = 0;
-  r.scan([&](const mcap::Message& m) {
-    const auto it = sinks.find(m.channel_id);
-    if (it == sinks.end()) return;
-    std::ostream& o = *it->second.first;
-    o << m.log_time << ',' << m.publish_time;
-    it->second.second->row(m.data, o);
-    o << '\n';
-    ++rows;
-  });
-  std::printf("exported %llu rows of %zu topics into %s\n", static_cast<unsigned long long>(rows),
-              sinks.size(), out.c_str());
-  return 0;
-}
-
-int recover_file(const std::string& in, const std::string& out) {
-  const mcap::Recovery rec = mcap::recover(in, out);
-  std::printf("recovered %llu messages in %u chunks into %s; dropped %llu bytes (%s)\n",
-              static_cast<unsigned long long>(rec.messages_kept), rec.chunks_kept, out.c_str(),
-              static_cast<unsigned long long>(rec.bytes_dropped), rec.stop_reason.c_str());
-  return 0;
 }
 
 struct ReplayOptions {
@@ -311,18 +219,32 @@ int main(int argc, char** argv) {
       "--wait-ready", ro.wait_ready,
       "Comma list of services (e.g. position_control) to report ready before replaying");
   std::string damaged;
-  auto* rec = app.add_subcommand("recover", "Rebuild a complete file from a truncated one");
-  rec->add_option("damaged", damaged, "Damaged MCAP file")->required();
-  rec->add_option("out", out, "Recovered file")->required();
+  auto* rec_cmd = app.add_subcommand("recover", "Rebuild a complete file from a truncated one");
+  rec_cmd->add_option("damaged", damaged, "Damaged MCAP file")->required();
+  rec_cmd->add_option("out", out, "Recovered file")->required();
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*info_cmd) return info(file);
-    if (*exp) return export_csv(file, out, topics);
+    if (*info_cmd) {
+      std::fputs(rec::format_summary(file, rec::summarize(file)).c_str(), stdout);
+      return 0;
+    }
+    if (*exp) {
+      rec::ExportOptions eo;
+      eo.topics = split(topics);
+      eo.warn = [](const std::string& what) {
+        std::fprintf(stderr, "export: skipping %s\n", what.c_str());
+      };
+      std::fputs(rec::format_export(out, rec::export_to_dir(file, out, eo)).c_str(), stdout);
+      return 0;
+    }
     if (*rep) return replay(ro);
-    if (*rec) return recover_file(damaged, out);
+    if (*rec_cmd) {
+      std::fputs(rec::format_recovery(out, rec::recover_file(damaged, out)).c_str(), stdout);
+      return 0;
+    }
   } catch (const mcap::McapError& e) {
     std::fprintf(stderr, "blf_rec: %s\n", e.what());
-    if (!*rec)
+    if (!*rec_cmd)
       std::fprintf(stderr, "blf_rec: if the recorder was killed, try: blf_rec recover FILE OUT\n");
     return 2;
   } catch (const std::exception& e) {
