@@ -7,6 +7,7 @@ add_executable(unit_tests
   unit/blf_identity_test.cpp
   unit/estimation_test.cpp
   unit/mcap_test.cpp
+  unit/fault_test.cpp
   unit/blf_rec_test.cpp
 )
 target_link_libraries(unit_tests PRIVATE blf_sim blf_scenario blf_mcap blf_rec_commands
@@ -33,7 +34,7 @@ target_link_libraries(scenario_tests PRIVATE blf_sim GTest::gtest_main blf_warni
 target_compile_definitions(scenario_tests PRIVATE
   BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
 gtest_discover_tests(scenario_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS scenario)
-target_sources(scenario_tests PRIVATE scenario/modes_test.cpp)
+target_sources(scenario_tests PRIVATE scenario/modes_test.cpp scenario/faults_test.cpp)
 
 # Integration tests: the executables, run as a user runs them.
 add_executable(integration_tests integration/inprocess_runner_test.cpp)
@@ -133,9 +134,8 @@ set(BLF_REC_TESTS
   Recording.test_export_matches_what_the_plant_published
   Recording.test_foreign_and_truncated_files_are_clear_errors
   KilledRecorder.test_sigkill_loses_at_most_the_last_flush_interval
-  RealTimeRecording.test_nothing_dropped_at_full_rate)
-# Replay.test_lockstep_replay_into_position_control_is_bitwise is not registered yet: the paced
-# lockstep replay stalls at a perception step (tracks not delivered); see the open issue.
+  RealTimeRecording.test_nothing_dropped_at_full_rate
+  Replay.test_lockstep_replay_into_position_control_is_bitwise)
 blf_python_tests(test_recording recording 300 ${BLF_REC_TESTS})
 
 # The recordings checked independently with Foxglove's own readers (tests/mcap_check, node; the

@@ -182,6 +182,12 @@ int replay(const ReplayOptions& o) {
     it->second.first->write(m.data);
     ++sent;
   }
+  for (auto& [id, w] : writers) {
+    if (!w.first->wait_acknowledged(std::chrono::seconds(5))) {
+      spdlog::warn("replay: {} not acknowledged by every reader within 5 s",
+                   r.channels().at(id).topic);
+    }
+  }
   std::printf("replayed %llu messages on %s\n", static_cast<unsigned long long>(sent),
               o.vendor.c_str());
   return 0;
