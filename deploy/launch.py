@@ -59,8 +59,12 @@ def parse_args(argv):
                    help="fault test: SIGKILL SERVICE this many seconds after all are ready")
     p.add_argument("--record", action="store_true",
                    help="also start the recorder: every topic into <out>/recording.mcap")
+    p.add_argument("--recorder-opt", action="append", default=[], metavar="OPT",
+                   help="option passed to the recorder as is (repeatable; implies --record), "
+                        "e.g. --recorder-opt=--compression=none --recorder-opt=--flush-ms=500")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     a = p.parse_args(argv)
+    a.record = a.record or bool(a.recorder_opt)
     a.services = SERVICES + (["recorder"] if a.record else [])
     a.vendors = {s: a.vendor for s in a.services}
     for item in a.vendor_of:
@@ -118,6 +122,8 @@ class Launcher:
             args += ["--expect", ",".join(n for n in self.a.services if n != "plant_sim")]
         if self.a.record and name != "recorder":
             args += ["--recorded"]
+        if name == "recorder":
+            args += self.a.recorder_opt
         return args
 
     def validate(self):

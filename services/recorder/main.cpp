@@ -36,6 +36,7 @@ struct Channel {
   std::uint16_t mcap_channel = 0;
   std::unique_ptr<bus::RawCdrReader> reader;
   std::uint64_t received = 0;
+  std::uint64_t payload_bytes = 0;  // CDR payloads as received, encapsulation included [B]
   struct Span {
     std::uint64_t first, last, count;
   };
@@ -156,6 +157,7 @@ int main(int argc, char** argv) {
           if (!got) break;
           any = true;
           count(c, seq);
+          c.payload_bytes += sample.bytes.size();
           w.write_message(c.mcap_channel, static_cast<std::uint32_t>(c.received),
                           static_cast<std::uint64_t>(sample.reception_time_ns),
                           static_cast<std::uint64_t>(sample.source_time_ns), sample.bytes);
@@ -185,15 +187,17 @@ int main(int argc, char** argv) {
     w.close();
     const double wall = static_cast<double>(runtime::monotonic_ns() - start) * 1e-9;
     nlohmann::json topics = nlohmann::json::object();
-    std::uint64_t total = 0, missing = 0;
+    std::uint64_t total = 0, missing = 0, payload = 0;
     for (const Channel& c : channels) {
       const std::uint64_t lost = c.missing();
       topics[c.name] = {{"received", c.received},
                         {"recorded", w.message_count(c.mcap_channel)},
                         {"missing", lost},
+                        {"payload_bytes", c.payload_bytes},
                         {"writers", c.writers.size()}};
       total += c.received;
       missing += lost;
+      payload += c.payload_bytes;
       if (lost > 0) spdlog::warn("{}: {} samples missing", c.name, lost);
     }
     spdlog::info("recorded {} messages ({} missing) into {} ({} bytes, {} chunks)", total, missing,
@@ -203,6 +207,7 @@ int main(int argc, char** argv) {
                    {"messages", total},
                    {"missing", missing},
                    {"bytes", w.bytes_written()},
+                   {"payload_bytes", payload},
                    {"chunks", w.chunk_count()},
                    {"wall_time_s", wall},
                    {"messages_per_s", wall > 0 ? static_cast<double>(total) / wall : 0.0},
