@@ -45,6 +45,10 @@ def parse_args(argv):
                    help="vendor of one service, e.g. plant_sim=cyclonedds (repeatable)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="scenario override passed to every service (repeatable)")
+    p.add_argument("--fault", action="append", default=[], metavar="TOPIC[@READER]:{...}",
+                   help="inject faults on a link (repeatable; docs/faults.md), e.g. "
+                        "'VehicleState@position_control:{latency_ms: 5, drop_probability: 0.1}'; "
+                        "replaces the scenario's faults.links")
     p.add_argument("--only", default=",".join(SERVICES),
                    help="comma list of services to start (the plant still waits for all of them)")
     p.add_argument("--domain", type=int, default=int(os.environ.get("BLF_DDS_DOMAIN", "0")),
@@ -57,6 +61,10 @@ def parse_args(argv):
                    help="folder with the service executables")
     p.add_argument("--kill", action="append", default=[], metavar="SERVICE:SECONDS",
                    help="fault test: SIGKILL SERVICE this many seconds after all are ready")
+    p.add_argument("--restart", action="append", default=[], metavar="SERVICE:AT:GAP",
+                   help="fault test, real time only: SIGKILL SERVICE AT seconds after all are "
+                        "ready and start it again GAP seconds later (one of "
+                        f"{', '.join(RESTARTABLE)})")
     p.add_argument("--record", action="store_true",
                    help="also start the recorder: every topic into <out>/recording.mcap")
     p.add_argument("--recorder-opt", action="append", default=[], metavar="OPT",
@@ -64,6 +72,19 @@ def parse_args(argv):
                         "e.g. --recorder-opt=--compression=none --recorder-opt=--flush-ms=500")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     a = p.parse_args(argv)
+    links = []
+    for item in a.fault:
+        link, sep, spec = item.partition(":")
+        topic, _, reader = link.partition("@")
+        spec = spec.strip()
+        if not sep or not topic or not (spec.startswith("{") and spec.endswith("}")):
+            p.error(f"--fault {item}: expected TOPIC[@READER]:{{key: value, ...}}")
+        inner = spec[1:-1].strip()
+        fields = [f"topic: {topic}"] + ([f"reader: {reader}"] if reader else []) + \
+                 ([inner] if inner else [])
+        links.append("{" + ", ".join(fields) + "}")
+    if links:  # the services check it and name the key on error (validated before the start)
+        a.set.append("faults.links=[" + ", ".join(links) + "]")
     a.record = a.record or bool(a.recorder_opt)
     a.services = SERVICES + (["recorder"] if a.record else [])
     a.vendors = {s: a.vendor for s in a.services}
@@ -85,7 +106,25 @@ def parse_args(argv):
         if svc not in a.services:
             p.error(f"--kill {item}: unknown service {svc}")
         a.kills.append((svc, float(secs)))
+    a.restarts = []
+    for item in a.restart:
+        parts = item.split(":")
+        try:
+            svc, at, gap = parts[0], float(parts[1]), float(parts[2])
+        except (IndexError, ValueError):
+            p.error(f"--restart {item}: expected SERVICE:AT:GAP (seconds)")
+        if svc not in RESTARTABLE or at < 0 or gap < 0:
+            p.error(f"--restart {item}: SERVICE is one of {', '.join(RESTARTABLE)}, "
+                    "AT and GAP are >= 0")
+        a.restarts.append([svc, at, gap])
+    if a.restarts and a.mode != "realtime":
+        # In lockstep the plant waits for the commands of every step: a dead link stops
+        # simulated time itself, so nothing would cover the gap.
+        p.error("--restart needs --mode realtime")
     return a
+
+
+RESTARTABLE = ["position_control", "attitude_control", "mixer", "perception"]
 
 
 def dds_environment():
@@ -143,13 +182,16 @@ class Launcher:
         for f in ready.iterdir():
             f.unlink()
         for name in self.a.only:
-            log = open(self.out / f"{name}.log", "w")
-            self.logs[name] = log
-            self.procs[name] = subprocess.Popen(
-                self.common_args(name), stdout=log, stderr=subprocess.STDOUT, env=self.env,
-                preexec_fn=die_with_parent)
+            self.spawn(name, "w")
         self.say("started " + ", ".join(f"{n} (pid {p.pid}, {self.a.vendors[n]})"
                                         for n, p in self.procs.items()))
+
+    def spawn(self, name, mode):
+        log = self.logs.get(name) or open(self.out / f"{name}.log", mode)
+        self.logs[name] = log
+        self.procs[name] = subprocess.Popen(
+            self.common_args(name), stdout=log, stderr=subprocess.STDOUT, env=self.env,
+            preexec_fn=die_with_parent)
 
     def say(self, text):
         print(f"launch: {text}", flush=True)
@@ -210,6 +252,7 @@ class Launcher:
     def supervise(self):
         t0 = time.monotonic()
         kills = list(self.a.kills)
+        restarts = [item + ["running"] for item in self.a.restarts]
         last_shown = None
         while not self.interrupted:
             for item in list(kills):
@@ -217,12 +260,26 @@ class Launcher:
                     self.say(f"fault injection: SIGKILL {item[0]} (pid {self.procs[item[0]].pid})")
                     self.procs[item[0]].send_signal(signal.SIGKILL)
                     kills.remove(item)
+            for item in restarts:  # [service, at, gap, phase]
+                name, at, gap = item[0], item[1], item[2]
+                if item[3] == "running" and time.monotonic() - t0 >= at:
+                    old = self.procs[name]
+                    self.say(f"fault injection: SIGKILL {name} (pid {old.pid}), restart in {gap:g} s")
+                    old.send_signal(signal.SIGKILL)
+                    old.wait()
+                    item[3] = "dead"
+                elif item[3] == "dead" and time.monotonic() - t0 >= at + gap:
+                    self.spawn(name, "a")
+                    self.say(f"restarted {name} (pid {self.procs[name].pid}, "
+                             f"{self.a.vendors[name]})")
+                    item[3] = "restarted"
+            restarting = {item[0] for item in restarts if item[3] == "dead"}
             plant = self.procs.get("plant_sim")
             if plant is not None and plant.poll() is not None:
                 return self.finish_after_plant(plant.returncode)
             for name, p in self.procs.items():
                 rc = p.poll()
-                if rc is not None and rc != 0:
+                if rc is not None and rc != 0 and name not in restarting:
                     self.say(f"{name} (pid {p.pid}) died with code {rc}; stopping the run:\n"
                              f"{self.tail(name)}")
                     return 4
@@ -289,10 +346,16 @@ class Launcher:
         merged["deployment"] = {"mode": self.a.mode, "vendors": self.a.vendors,
                                 "launcher_exit_code": rc}
         merged["services"] = {}
+        merged["faults"] = {}
+        merged["failsafe_activations"] = 0
         for name in self.a.services:
             f = self.out / f"{name}.json"
             if f.exists():
-                merged["services"][name] = json.loads(f.read_text())
+                stats = json.loads(f.read_text())
+                merged["services"][name] = stats
+                for topic, counters in stats.get("faults", {}).items():
+                    merged["faults"][f"{topic}>{name}"] = counters
+                merged["failsafe_activations"] += stats.get("failsafe", {}).get("activations", 0)
         (self.out / "metrics.json").write_text(json.dumps(merged, indent=2) + "\n")
 
 

@@ -127,6 +127,17 @@ add_test(NAME plots.figures
 set_tests_properties(plots.figures PROPERTIES LABELS plots TIMEOUT 300
   ENVIRONMENT "BLF_BIN_DIR=${CMAKE_BINARY_DIR}/services")
 
+# Faults in the seam through the real processes: a faulty lockstep flight is the in-process one,
+# bit for bit; failsafe transitions on ServiceStatus; wall-clock latency in real time; crash and
+# restart mid-flight.
+blf_python_tests(test_faults faults 300
+  LockstepFaults.test_flight_is_safe_and_bitwise_the_inprocess_one
+  LockstepFaults.test_fault_counters_match_the_inprocess_run
+  LockstepFaults.test_failsafe_goes_out_on_service_status
+  RealTimeFaults.test_wall_clock_latency_shows_in_the_input_age
+  CrashRestart.test_position_control_gap_is_covered_by_level_hover
+  CrashRestart.test_perception_gap_longer_than_the_track_limit_holds)
+
 # Recording to MCAP and blf_rec (info, export, recover, replay), through the real processes.
 set(BLF_REC_TESTS
   Recording.test_every_topic_recorded_without_gaps

@@ -99,6 +99,9 @@ class BlfPositionController {
   double fq_hat() const { return fq_hat_; }
   bool started_inside(std::size_t i) const { return started_inside_.at(i); }
   void reset();
+  // A controller started mid-flight (a restart) begins its filter (9) at the measured velocity
+  // instead of z2_0, so that the virtual control does not kick. Call before the first update.
+  void warm_start(const Vec3& z2) { z2_ = z2; }
 
  private:
   BlfParams params_;

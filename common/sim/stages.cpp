@@ -143,7 +143,14 @@ const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x_in,
   if (stale && failsafe_.state() != FailsafeState::kTrackHold) hold_position_m_ = x.position_m;
   failsafe_.set(t, stale ? FailsafeState::kTrackHold : FailsafeState::kNone);
   const Vec3 x_d = stale ? hold_position_m_ : waypoints_.update(x.position_m);
-  const BlfTerms& terms = blf_.update(t, dt_, x.position_m, x.velocity_m_s, x_d, inputs_);
+  // The BLF's own time starts with this controller, so that the exit time (11) counts from the
+  // first update; a controller (re)started mid-flight, later than 0.1 s into it, also starts its
+  // filter at the measured velocity.
+  if (!t0_) {
+    t0_ = t;
+    if (t > 0.1) blf_.warm_start(x.velocity_m_s);
+  }
+  const BlfTerms& terms = blf_.update(t - *t0_, dt_, x.position_m, x.velocity_m_s, x_d, inputs_);
   setpoint_ = extract_attitude(extraction_, terms.u_N, yaw_rad_);
   return setpoint_;
 }

@@ -2,6 +2,7 @@
 // The five components of the system as plain objects, one per process of the distributed
 // system. The in-process runner calls them in the lockstep order; each service wraps one of them
 // with the middleware. Same calls, same inputs: same bits.
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -114,6 +115,7 @@ class PositionStage {
   AttitudeSetpoint setpoint_;
   FailsafeLog failsafe_;
   Vec3 hold_position_m_ = Vec3::Zero();
+  std::optional<double> t0_;  // time of the first update
 };
 
 class AttitudeStage {

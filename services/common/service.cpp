@@ -165,6 +165,21 @@ void Service::heartbeat(std::uint64_t last_sim_step) {
   if (runtime::monotonic_ns() - last_heartbeat_ns_ >= 1'000'000'000) publish_status();
 }
 
+void Service::update_failsafe(FailsafeState state, double t_s) {
+  if (state == failsafe_) return;
+  const std::int64_t now = runtime::monotonic_ns();
+  if (now - failsafe_logged_ns_ >= 1'000'000'000) {
+    spdlog::warn("failsafe {} -> {} at t = {:.3f} s ({} more changes since the last report)",
+                 failsafe_name(failsafe_), failsafe_name(state), t_s, failsafe_unlogged_);
+    failsafe_logged_ns_ = now;
+    failsafe_unlogged_ = 0;
+  } else {
+    ++failsafe_unlogged_;
+  }
+  failsafe_ = state;
+  publish_status();
+}
+
 void Service::publish_status() {
   msg::ServiceStatus st;
   st.vehicle_id = vehicle_id_;
@@ -172,6 +187,7 @@ void Service::publish_status() {
   st.state = static_cast<std::uint8_t>(state_);
   st.timing_mode = static_cast<std::uint8_t>(mode_);
   st.vendor = static_cast<std::uint8_t>(vendor_);
+  st.failsafe = static_cast<std::uint8_t>(failsafe_);
   st.heartbeat = heartbeat_++;
   st.last_sim_step = last_step_;
   st.wall_time_ns = runtime::monotonic_ns();

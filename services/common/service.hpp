@@ -21,6 +21,7 @@
 #include "runtime/clock.hpp"
 #include "runtime/signals.hpp"
 #include "scenario/scenario.hpp"
+#include "sim/failsafe.hpp"
 
 namespace blf::svc {
 
@@ -110,6 +111,9 @@ class Service {
   void set_state(ServiceState s);
   // Call often from the main loop: publishes a heartbeat at 1 Hz with the last step handled.
   void heartbeat(std::uint64_t last_sim_step);
+  // Publishes a change of this service's failsafe state on ServiceStatus and logs it (at most
+  // once a second; the rest are counted in the next line). `t_s` is the run's time.
+  void update_failsafe(FailsafeState state, double t_s);
   // Writes <out>/<name>.json: `stats` plus the event counters.
   void write_stats(nlohmann::json stats) const;
   // True once plant_sim has published FINISHED or FAILED (the run is over).
@@ -139,6 +143,9 @@ class Service {
   bool plant_finished_ = false;
   ServiceState state_ = ServiceState::kStarting;
   std::uint64_t heartbeat_ = 0;
+  FailsafeState failsafe_ = FailsafeState::kNone;
+  std::int64_t failsafe_logged_ns_ = 0;
+  long failsafe_unlogged_ = 0;
   std::uint64_t last_step_ = 0;
   std::int64_t last_heartbeat_ns_ = 0;
 };
@@ -152,14 +159,18 @@ int run(Service& s, const std::function<nlohmann::json()>& body);
 // Lockstep: takes samples from `r` until the one stamped `step` (older ones are dropped).
 // Throws ServiceError if it does not arrive within the input timeout, or if a newer step
 // arrives first (a lost sample). Returns false if the service is asked to stop.
+// `each`, if given, sees every sample taken up to and including that step (a faulty link gets
+// them all).
 template <class T>
-bool take_step(Service& svc, bus::Reader<T>& r, std::uint64_t step, T& out, const char* what) {
+bool take_step(Service& svc, bus::Reader<T>& r, std::uint64_t step, T& out, const char* what,
+               const std::function<void(const T&)>& each = {}) {
   const std::int64_t deadline =
       runtime::monotonic_ns() + static_cast<std::int64_t>(svc.input_timeout_s() * 1e9);
   T m;
   for (;;) {
     // Data first: a sample already here is used even if the plant has just finished.
     while (r.take(m)) {
+      if (each && m.stamp.sim_step <= step) each(m);
       if (m.stamp.sim_step == step) {
         out = m;
         return true;

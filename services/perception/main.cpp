@@ -1,9 +1,11 @@
 // perception: noisy position measurements of each obstacle at the perception rate, one
 // constant-velocity Kalman filter per track, tracks published with mean and covariance (and the
-// vehicle's own position covariance, for Prop. 1). Input: ObstacleTruth from plant_sim.
+// vehicle's own position covariance, for Prop. 1). Input: ObstacleTruth from plant_sim, through
+// its scenario faults: a track without a new measurement goes out again with its old stamp.
 #include <map>
 
 #include "common/convert.hpp"
+#include "common/faulty_link.hpp"
 #include "common/service.hpp"
 #include "runtime/loop_stats.hpp"
 #include "sim/stages.hpp"
@@ -32,8 +34,9 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < sc.obstacles.size(); ++i) {
       index[static_cast<std::uint32_t>(sc.obstacles[i].id)] = i;
     }
-    std::vector<msg::ObstacleTruth> latest(sc.obstacles.size());
+    std::vector<msg::ObstacleTruth> latest(sc.obstacles.size());  // received (handshake)
     std::vector<bool> have(sc.obstacles.size(), false);
+    svc::FaultyLink<msg::ObstacleTruth> link(s, "ObstacleTruth");
     auto drain = [&] {
       msg::ObstacleTruth m;
       while (truth_in->take(m)) {
@@ -41,21 +44,26 @@ int main(int argc, char** argv) {
         if (it == index.end()) continue;
         latest[it->second] = m;
         have[it->second] = true;
+        link.push(m, static_cast<std::uint32_t>(it->second));
       }
     };
+    // The wall time of each track's measurement (0: the prior, never measured).
+    std::vector<std::int64_t> measured_wall_ns(sc.obstacles.size(), 0);
     msg::ObstacleTrack tr;
     tr.vehicle_id = s.vehicle_id();
     tr.vehicle_position_cov_m2 = svc::arr9(stage.vehicle_position_cov());
     std::uint64_t seq = 0;
-    auto update_and_publish = [&] {
-      std::vector<ObstacleSample> truth;
-      for (const auto& m : latest)
-        truth.push_back({svc::vec3(m.position_m), svc::vec3(m.velocity_m_s)});
-      const auto& tracks = stage.update(latest[0].stamp.sim_time_s, truth);
+    // Measures what the link has delivered by `now_ns`, then publishes every track for `step`.
+    auto update_and_publish = [&](std::int64_t now_ns, std::uint64_t step) {
+      link.deliver(now_ns, [&](const msg::ObstacleTruth& m) {
+        const std::size_t i = index.at(m.obstacle_id);
+        stage.measure(i, m.stamp.sim_time_s, {svc::vec3(m.position_m), svc::vec3(m.velocity_m_s)});
+        measured_wall_ns[i] = m.stamp.state_wall_time_ns;
+      });
+      const auto& tracks = stage.tracks();
       for (std::size_t i = 0; i < tracks.size(); ++i) {
-        tr.obstacle_id = latest[i].obstacle_id;
-        tr.stamp = latest[i].stamp;
-        tr.stamp.writer_seq = seq++;
+        tr.obstacle_id = static_cast<std::uint32_t>(sc.obstacles[i].id);
+        tr.stamp = {step, tracks[i].stamp_s, measured_wall_ns[i], seq++};
         tr.position_m = svc::arr3(tracks[i].position_m);
         tr.velocity_m_s = svc::arr3(tracks[i].velocity_m_s);
         tr.position_cov_m2 = svc::arr9(tracks[i].position_cov_m2);
@@ -91,7 +99,7 @@ int main(int argc, char** argv) {
           truth_in->wait(std::chrono::milliseconds(20));
         }
         if (!all) break;
-        update_and_publish();
+        update_and_publish(link.now_ns(step), step);
         s.heartbeat(step);
       }
     } else {
@@ -106,7 +114,7 @@ int main(int argc, char** argv) {
         for (bool h : have) all = all && h;
         if (all) {
           stats.input_age("ObstacleTruth").add(now - latest[0].stamp.state_wall_time_ns);
-          update_and_publish();
+          update_and_publish(now, latest[0].stamp.sim_step);
         }
         s.heartbeat(latest[0].stamp.sim_step);
         next += period;
@@ -114,6 +122,8 @@ int main(int argc, char** argv) {
       }
     }
     if (s.lockstep()) s.linger();
-    return nlohmann::json({{"published", seq}, {"loop", stats.to_json()}});
+    nlohmann::json j = {{"published", seq}, {"loop", stats.to_json()}};
+    link.report(j);
+    return j;
   });
 }

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "common/convert.hpp"
+#include "common/faulty_link.hpp"
 #include "common/outputs.hpp"
 #include "common/service.hpp"
 #include "runtime/loop_stats.hpp"
@@ -111,7 +112,13 @@ int main(int argc, char** argv) {
     vs.vehicle_id = s.vehicle_id();
     msg::ObstacleTruth ot;
     msg::RotorCommand cmd;
-    bool have_cmd = false;
+    // RotorCommand through its scenario faults; the plant applies what the link delivers (the
+    // latency to the plant is measured on delivery).
+    svc::FaultyLink<msg::RotorCommand> cmd_link(s, "RotorCommand");
+    const auto apply = [&](const msg::RotorCommand& c) {
+      if (!s.lockstep()) chain_latency.add(runtime::monotonic_ns() - c.stamp.state_wall_time_ns);
+      plant.apply(svc::vec4(c.rotor_speed_rad_s));
+    };
     long late_commands = 0;  // real-time steps flown on a held (older) command
     std::uint64_t truth_seq = 0;
     for (long long k = 0; k <= steps && !runtime::stop_requested(); ++k) {
@@ -143,7 +150,8 @@ int main(int argc, char** argv) {
       state_out->write(vs);
       if (s.lockstep() && !last && k % div.attitude == 0) {
         if (!svc::take_step(s, *cmd_in, step, cmd, "RotorCommand")) break;
-        plant.apply(svc::vec4(cmd.rotor_speed_rad_s));
+        cmd_link.push(cmd);
+        cmd_link.deliver(cmd_link.now_ns(step), apply);
       } else if (!s.lockstep() && !last) {
         // Real-time: commands are taken as they arrive (latency measured on arrival) until the
         // one for this step is in or 90 % of the period has passed; the newest is applied to
@@ -154,13 +162,12 @@ int main(int argc, char** argv) {
              t_now = runtime::monotonic_ns()) {
           if (!cmd_in->wait(std::chrono::nanoseconds(actuation_deadline - t_now))) continue;
           while (cmd_in->take(cmd)) {
-            chain_latency.add(runtime::monotonic_ns() - cmd.stamp.state_wall_time_ns);
-            have_cmd = true;
+            cmd_link.push(cmd);
             current = cmd.stamp.sim_step == step;
           }
         }
         if (!current) ++late_commands;
-        if (have_cmd) plant.apply(svc::vec4(cmd.rotor_speed_rad_s));
+        cmd_link.deliver(runtime::monotonic_ns(), apply);
       }
       const bool ok =
           metrics.observe(t, x, plant.rotor_speed(), obstacle_truth_for_metrics(sc, truth, t));
@@ -190,8 +197,10 @@ int main(int argc, char** argv) {
       j["steps_on_held_command"] = late_commands;
     }
     std::ofstream(s.out_dir() / "plant_metrics.json") << j.dump(2) << '\n';
-    s.write_stats({{"loop", stats.to_json()},
-                   {"state_to_rotor_command_latency_ms", chain_latency.summary_ms()}});
+    nlohmann::json stats_j = {{"loop", stats.to_json()},
+                              {"state_to_rotor_command_latency_ms", chain_latency.summary_ms()}};
+    cmd_link.report(stats_j);
+    s.write_stats(stats_j);
     print_summary(m, wall);
     if (runtime::stop_requested()) {
       spdlog::warn("stopped by signal {} at step {}", runtime::stop_signal(), m.sim_steps);

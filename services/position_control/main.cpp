@@ -1,10 +1,12 @@
 // position_control: the BLF controller (5)-(14) with (29)-(30). Lockstep: runs at each position
 // step k on VehicleState(k) and, at perception steps, the ObstacleTracks of step k; between
 // track updates each track is predicted forward with its velocity. Real-time: a periodic loop
-// on the latest of each.
+// on the latest of each. Both inputs pass through their scenario faults (docs/faults.md): the
+// controller works on what its links have delivered, stamped with the time of its origin.
 #include <map>
 
 #include "common/convert.hpp"
+#include "common/faulty_link.hpp"
 #include "common/service.hpp"
 #include "runtime/loop_stats.hpp"
 #include "sim/stages.hpp"
@@ -69,15 +71,26 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < sc.obstacles.size(); ++i) {
       index[static_cast<std::uint32_t>(sc.obstacles[i].id)] = i;
     }
-    std::vector<TrackEstimate> tracks(sc.obstacles.size());
+    // What the links have delivered; before anything arrives, the scenario's priors (t = 0).
+    std::vector<TrackEstimate> tracks = prior_tracks(sc);
+    Mat3 vehicle_cov = sc.chance.vehicle_position_cov_m2;
+    svc::FaultyLink<msg::VehicleState> state_link(s, "VehicleState");
+    svc::FaultyLink<msg::ObstacleTrack> track_link(s, "ObstacleTrack");
+    // What has been received, for the lockstep handshake (every track of a perception step).
     std::vector<msg::ObstacleTrack> latest(sc.obstacles.size());
     std::vector<bool> have(sc.obstacles.size(), false);
     auto store = [&](const msg::ObstacleTrack& m) {
       const auto it = index.find(m.obstacle_id);
       if (it == index.end()) return;
       latest[it->second] = m;
-      tracks[it->second] = to_track(m);
       have[it->second] = true;
+      track_link.push(m, static_cast<std::uint32_t>(it->second));
+    };
+    auto deliver_tracks = [&](std::int64_t now_ns) {
+      track_link.deliver(now_ns, [&](const msg::ObstacleTrack& m) {
+        tracks[index.at(m.obstacle_id)] = to_track(m);
+        vehicle_cov = svc::mat3(m.vehicle_position_cov_m2);
+      });
     };
     // Lockstep: every track of perception step `step` must be in before the update.
     auto take_tracks = [&](std::uint64_t step) {
@@ -98,8 +111,20 @@ int main(int argc, char** argv) {
         tracks_in->wait(std::chrono::milliseconds(20));
       }
     };
-
-    msg::VehicleState st;
+    msg::VehicleState st;  // the latest received
+    msg::VehicleState held;  // the latest delivered; the prior: the initial state at t = 0
+    held.stamp = {0, 0.0, 0, 0};
+    held.position_m = svc::arr3(sc.initial_state.position_m);
+    held.velocity_m_s = svc::arr3(sc.initial_state.velocity_m_s);
+    held.euler_rad = svc::arr3(sc.initial_state.euler_rad);
+    held.body_rate_rad_s = svc::arr3(sc.initial_state.body_rate_rad_s);
+    bool have_held = false;
+    auto deliver_state = [&](std::int64_t now_ns) {
+      state_link.deliver(now_ns, [&](const msg::VehicleState& m) {
+        held = m;
+        have_held = true;
+      });
+    };
     msg::AttitudeSetpoint sp;
     sp.vehicle_id = s.vehicle_id();
     msg::ControllerDiagnostics dg;
@@ -107,13 +132,14 @@ int main(int argc, char** argv) {
     dg.obstacle_count = static_cast<std::uint32_t>(sc.obstacles.size());
     dg.active_fixes = active_fixes(sc.fixes);
     std::uint64_t seq = 0;
-    auto compute_and_publish = [&] {
-      const Mat3 vehicle_cov = latest.empty() ? sc.chance.vehicle_position_cov_m2
-                                              : svc::mat3(latest[0].vehicle_position_cov_m2);
+    // At time t [s] of plant step `step`, on the delivered state and tracks.
+    auto compute_and_publish = [&](double t, std::uint64_t step) {
       const AttitudeSetpoint& out =
-          stage.update(st.stamp.sim_time_s, svc::to_state(st), tracks, vehicle_cov);
+          stage.update(t, svc::to_state(held), held.stamp.sim_time_s, tracks, vehicle_cov);
+      s.update_failsafe(stage.failsafe().state(), t);
       const BlfTerms& terms = stage.terms();
-      sp.stamp = st.stamp;
+      sp.stamp = held.stamp;  // the origin of the data: its age travels with it
+      sp.stamp.sim_step = step;
       sp.stamp.writer_seq = seq;
       sp.thrust_N = out.thrust_N;
       sp.euler_rad = svc::arr3(out.euler_rad);
@@ -136,11 +162,15 @@ int main(int argc, char** argv) {
     runtime::LoopStats stats(sc.rates.position_hz);
     const long long steps = std::llround(sc.duration_s * sc.rates.plant_hz);
     if (s.lockstep()) {
+      const std::function<void(const msg::VehicleState&)> push_state =
+          [&](const msg::VehicleState& m) { state_link.push(m); };
       for (long long k = 0; k < steps; k += div.position) {
         const auto step = static_cast<std::uint64_t>(k);
-        if (!svc::take_step(s, *state_in, step, st, "VehicleState")) break;
+        if (!svc::take_step(s, *state_in, step, st, "VehicleState", push_state)) break;
         if (need_tracks && k % div.perception == 0 && !take_tracks(step)) break;
-        compute_and_publish();
+        deliver_state(state_link.now_ns(step));
+        deliver_tracks(track_link.now_ns(step));
+        compute_and_publish(step_time(k, sc.rates.plant_hz), step);
         s.heartbeat(step);
       }
     } else {
@@ -152,15 +182,23 @@ int main(int argc, char** argv) {
         runtime::sleep_until_ns(next);
         const std::int64_t now = runtime::monotonic_ns();
         stats.tick(now);
-        while (state_in->take(st)) have_state = true;
+        while (state_in->take(st)) {
+          have_state = true;
+          state_link.push(st);
+        }
         while (tracks_in->take(m)) store(m);
+        deliver_state(now);
+        deliver_tracks(now);
         bool all_tracks = true;
         for (bool h : have) all_tracks = all_tracks && h;
-        if (have_state && all_tracks) {
-          stats.input_age("VehicleState").add(now - st.stamp.state_wall_time_ns);
+        if (have_state && have_held && all_tracks) {
+          stats.input_age("VehicleState").add(now - held.stamp.state_wall_time_ns);
           if (need_tracks)
             stats.input_age("ObstacleTrack").add(now - latest[0].stamp.state_wall_time_ns);
-          compute_and_publish();
+          // The controller's time: the newest state's, advanced by the wall time since it came.
+          const double t = st.stamp.sim_time_s +
+                           static_cast<double>(now - st.stamp.state_wall_time_ns) * 1e-9;
+          compute_and_publish(t, st.stamp.sim_step);
         }
         s.heartbeat(st.stamp.sim_step);
         next += period;
@@ -168,6 +206,11 @@ int main(int argc, char** argv) {
       }
     }
     if (s.lockstep()) s.linger();
-    return nlohmann::json({{"published", seq}, {"loop", stats.to_json()}});
+    nlohmann::json j = {{"published", seq},
+                        {"loop", stats.to_json()},
+                        {"failsafe", failsafe_to_json(stage.failsafe())}};
+    state_link.report(j);
+    track_link.report(j);
+    return j;
   });
 }
