@@ -112,11 +112,11 @@ int main(int argc, char** argv) {
     vs.vehicle_id = s.vehicle_id();
     msg::ObstacleTruth ot;
     msg::RotorCommand cmd;
-    // RotorCommand through its scenario faults; the plant applies what the link delivers (the
-    // latency to the plant is measured on delivery).
+    // RotorCommand through its scenario faults; the plant applies what the link delivers. The
+    // chain latency is measured on arrival (transport); an injected latency on this link is in
+    // its fault counters.
     svc::FaultyLink<msg::RotorCommand> cmd_link(s, "RotorCommand");
     const auto apply = [&](const msg::RotorCommand& c) {
-      if (!s.lockstep()) chain_latency.add(runtime::monotonic_ns() - c.stamp.state_wall_time_ns);
       plant.apply(svc::vec4(c.rotor_speed_rad_s));
     };
     long late_commands = 0;  // real-time steps flown on a held (older) command
@@ -162,6 +162,7 @@ int main(int argc, char** argv) {
              t_now = runtime::monotonic_ns()) {
           if (!cmd_in->wait(std::chrono::nanoseconds(actuation_deadline - t_now))) continue;
           while (cmd_in->take(cmd)) {
+            chain_latency.add(runtime::monotonic_ns() - cmd.stamp.state_wall_time_ns);
             cmd_link.push(cmd);
             current = cmd.stamp.sim_step == step;
           }
