@@ -25,6 +25,8 @@ LINKS = ["VehicleState@position_control", "VehicleState@attitude_control",
          "AttitudeSetpoint@attitude_control", "ThrustTorque@mixer", "RotorCommand@plant_sim"]
 # Gilbert-Elliott: 1/6 of messages lost on average, in bursts of 4 on average.
 BURST = "burst: {p_good_to_bad: 0.05, p_bad_to_good: 0.25}"
+# The colour scale of the heatmaps: barrier contacts leave margins of a few mm.
+SCALE_M = 0.01
 COLUMNS = ["scenario", "link", "latency_ms", "dropout", "compensation", "goal_reached",
            "final_error_m", "min_margin_m", "violation_steps", "failsafe_activations", "diverged",
            "diverged_reason", "dropped", "messages"]
@@ -147,19 +149,23 @@ def draw_heatmaps(rows, out):
                       key=lambda k: (LINKS.index(k[0]), k[1]))
         n = len(keys)
         cols = min(4, n)
-        fig, axes = plt.subplots((n + cols - 1) // cols, cols, figsize=(4.2 * cols, 3.4 * ((n + cols - 1) // cols)),
-                                 squeeze=False)
+        rows_ = (n + cols - 1) // cols
+        fig, axes = plt.subplots(rows_, cols, figsize=(4.2 * cols, 3.6 * rows_), squeeze=False,
+                                 constrained_layout=True)
         for ax, (link, comp) in zip(axes.flat, keys):
             sub = [r for r in rows if r["scenario"] == scen and r["link"] == link and r["compensation"] == comp]
             lats = sorted({r["latency_ms"] for r in sub})
             drops = list(dict.fromkeys(r["dropout"] for r in sub))
             z = np.full((len(lats), len(drops)), np.nan)
             for r in sub:
-                m = r["min_margin_m"]
+                i, j = lats.index(r["latency_ms"]), drops.index(r["dropout"])
                 # A diverged run's margin is not a margin: show it as the floor of the scale.
-                z[lats.index(r["latency_ms"]), drops.index(r["dropout"])] = -0.05 if r["diverged"] else m
-            im = ax.imshow(np.clip(z, -0.05, 0.05), cmap="RdYlGn", vmin=-0.05, vmax=0.05,
-                           aspect="auto", origin="lower")
+                z[i, j] = -SCALE_M if r["diverged"] else r["min_margin_m"]
+                mark = ("X" if r["violation_steps"] > 0 else "D") if r["diverged"] else ""
+                ax.text(j, i, mark + ("F" if r["failsafe_activations"] > 0 else ""),
+                        ha="center", va="center", fontsize=8)
+            im = ax.imshow(np.clip(z, -SCALE_M, SCALE_M), cmap="RdYlGn", vmin=-SCALE_M,
+                           vmax=SCALE_M, aspect="auto", origin="lower")
             ax.set_xticks(range(len(drops)), [str(d) if d == "burst" else f"{int(100 * d)}%" for d in drops])
             ax.set_yticks(range(len(lats)), [f"{l:g}" for l in lats])
             ax.set_xlabel("dropout [-]")
@@ -167,9 +173,10 @@ def draw_heatmaps(rows, out):
             ax.set_title(link.replace("@", " -> ") + (" (comp.)" if comp == "on" else ""), fontsize=9)
         for ax in list(axes.flat)[n:]:
             ax.axis("off")
-        fig.colorbar(im, ax=axes.ravel().tolist(), label="min margin d - R_i [m] (clipped at +-0.05; "
-                     "diverged = -0.05)")
-        fig.suptitle(f"{scen}: min margin to R_i under injected faults (lockstep)")
+        fig.colorbar(im, ax=axes.ravel().tolist(),
+                     label=f"min margin d - R_i [m] (clipped at +-{SCALE_M:g}; diverged: -{SCALE_M:g})")
+        fig.suptitle(f"{scen}: min margin to R_i under injected faults (lockstep); "
+                     "X barrier crossed, D diverged, F failsafe engaged")
         f = out / f"heatmap_{scen}.png"
         fig.savefig(f, dpi=90)
         plt.close(fig)
