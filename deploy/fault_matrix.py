@@ -18,6 +18,18 @@ import sys
 import tempfile
 import time
 
+try:
+    import matplotlib
+    import numpy  # noqa: F401
+except ImportError as exc:  # e.g. a pyenv python3 shadows Debian's, which has the packages
+    DEBIAN = "/usr/bin/python3"
+    if (os.path.exists(DEBIAN) and not os.environ.get("BLF_PLOT_REEXEC")
+            and os.path.realpath(sys.executable) != os.path.realpath(DEBIAN)):
+        os.environ["BLF_PLOT_REEXEC"] = "1"
+        os.execv(DEBIAN, [DEBIAN, *sys.argv])
+    sys.exit(f"fault_matrix: {exc}: install python3-numpy python3-matplotlib (deploy/setup.sh)")
+matplotlib.use("Agg")
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCENARIOS = {"s1": "s1_stationary.yaml", "s2": "s2_moving.yaml", "s3": "s3_start_inside.yaml"}
 LINKS = ["VehicleState@position_control", "VehicleState@attitude_control",
@@ -139,8 +151,6 @@ def write_markdown(rows, path):
 
 
 def draw_heatmaps(rows, out):
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
     files = []

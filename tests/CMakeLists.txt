@@ -136,7 +136,11 @@ blf_python_tests(test_faults faults 300
   LockstepFaults.test_failsafe_goes_out_on_service_status
   RealTimeFaults.test_wall_clock_latency_shows_in_the_input_age
   CrashRestart.test_position_control_gap_is_covered_by_level_hover
+  CrashRestart.test_attitude_control_gap_is_covered_by_the_mixer_hover
+  CrashRestart.test_mixer_gap_holds_the_last_rotor_command
   CrashRestart.test_perception_gap_longer_than_the_track_limit_holds)
+blf_python_tests(test_fault_matrix faults 300 FaultMatrix.test_small_grid
+                 FaultMatrix.test_bad_input_is_a_clear_error)
 
 # Recording to MCAP and blf_rec (info, export, recover, replay), through the real processes.
 set(BLF_REC_TESTS

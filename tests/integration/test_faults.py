@@ -187,6 +187,20 @@ class CrashRestart(unittest.TestCase):
         self.assertEqual(log.count("] ready"), 2)  # started twice; the second got its goal
         self.assertGreater(m["services"]["position_control"]["published"], 200)
 
+    def test_attitude_control_gap_is_covered_by_the_mixer_hover(self):
+        m, log = self.fly("attitude_control", 2.0, 0.3)
+        mixer = m["services"]["mixer"]["failsafe"]
+        self.assertEqual(mixer["activations"], 1)
+        self.assertEqual([t["to"] for t in mixer["first_transitions"]], ["mixer_hover", "none"])
+        self.assertEqual(log.count("] ready"), 2)
+
+    def test_mixer_gap_holds_the_last_rotor_command(self):
+        # Nothing downstream of the mixer has a failsafe: the plant holds the last command for
+        # the 0.3 s, as rotors hold their last speed, and the bound is kept.
+        m, log = self.fly("mixer", 2.0, 0.3)
+        self.assertEqual(log.count("] ready"), 2)
+        self.assertGreater(m["services"]["mixer"]["commands"], 1000)  # the restarted one's
+
     def test_perception_gap_longer_than_the_track_limit_holds(self):
         m, log = self.fly("perception", 2.0, 1.0)
         pc = m["services"]["position_control"]["failsafe"]
