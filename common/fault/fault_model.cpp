@@ -16,7 +16,15 @@ std::uint64_t splitmix64(std::uint64_t x) {
 }
 
 // The independent draws one message may need.
-enum Draw : std::uint32_t { kBernoulli, kBurstLoss, kBurstMove, kLatency1, kLatency2, kDuplicate, kReorder };
+enum Draw : std::uint32_t {
+  kBernoulli,
+  kBurstLoss,
+  kBurstMove,
+  kLatency1,
+  kLatency2,
+  kDuplicate,
+  kReorder
+};
 
 }  // namespace
 
@@ -74,7 +82,7 @@ double FaultChannel::sample_latency(std::uint32_t key, std::uint64_t seq) const 
       return l.fixed_s;
     case LatencySpec::Kind::kUniform:
       return l.min_s + (l.max_s - l.min_s) * uniform(key, seq, kLatency1);
-    case LatencySpec::Kind::kNormal: {  // Box-Muller on two hashed uniforms
+    case LatencySpec::Kind::kNormal: {                       // Box-Muller on two hashed uniforms
       const double u1 = 1.0 - uniform(key, seq, kLatency1);  // in (0, 1]
       const double u2 = uniform(key, seq, kLatency2);
       const double z = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);

@@ -16,9 +16,9 @@ namespace blf::fault {
 struct LatencySpec {
   enum class Kind { kNone, kFixed, kUniform, kNormal };
   Kind kind = Kind::kNone;
-  double fixed_s = 0.0;                   // kFixed
-  double min_s = 0.0, max_s = 0.0;        // kUniform: U(min, max)
-  double mean_s = 0.0, stddev_s = 0.0;    // kNormal: max(floor, N(mean, stddev))
+  double fixed_s = 0.0;                 // kFixed
+  double min_s = 0.0, max_s = 0.0;      // kUniform: U(min, max)
+  double mean_s = 0.0, stddev_s = 0.0;  // kNormal: max(floor, N(mean, stddev))
   double floor_s = 0.0;
 };
 
@@ -32,7 +32,7 @@ struct BurstLossSpec {
 };
 
 struct OutageWindow {
-  double start_s = 0.0;     // simulated time
+  double start_s = 0.0;  // simulated time
   double duration_s = 0.0;
 };
 
@@ -66,14 +66,14 @@ const LinkFaultSpec* find_link(const FaultConfig& c, const std::string& topic,
                                const std::string& reader);
 
 struct FaultCounters {
-  long messages = 0;          // offered to the link
-  long delivered = 0;         // copies delivered (duplicates included)
-  long dropped_random = 0;    // Bernoulli
-  long dropped_burst = 0;     // Gilbert-Elliott
+  long messages = 0;        // offered to the link
+  long delivered = 0;       // copies delivered (duplicates included)
+  long dropped_random = 0;  // Bernoulli
+  long dropped_burst = 0;   // Gilbert-Elliott
   long dropped_outage = 0;
   long duplicated = 0;
   long reordered = 0;
-  long delayed = 0;           // delivered later than sent
+  long delayed = 0;  // delivered later than sent
   double max_latency_s = 0.0;
   double sum_latency_s = 0.0;  // over first copies of delivered messages
   long dropped() const { return dropped_random + dropped_burst + dropped_outage; }

@@ -40,9 +40,9 @@ fault::LatencySpec read_latency(const Value& v) {
 }
 
 fault::LinkFaultSpec read_link(const Value& v) {
-  const Map m = v.map({"topic", "writer", "reader", "latency_ms", "drop_probability", "burst",
-                       "outages", "duplicate_probability", "reorder_probability",
-                       "reorder_delay_ms"});
+  const Map m =
+      v.map({"topic", "writer", "reader", "latency_ms", "drop_probability", "burst", "outages",
+             "duplicate_probability", "reorder_probability", "reorder_delay_ms"});
   fault::LinkFaultSpec l;
   const Value topic = m.at("topic");
   l.topic = topic.string();
@@ -58,7 +58,8 @@ fault::LinkFaultSpec read_link(const Value& v) {
   if (!known_topic) {
     std::string names;
     for (const fault::LinkName& n : fault::fault_links()) {
-      if (names.find(n.topic) == std::string::npos) names += std::string(names.empty() ? "" : ", ") + n.topic;
+      if (names.find(n.topic) == std::string::npos)
+        names += std::string(names.empty() ? "" : ", ") + n.topic;
     }
     topic.fail("no fault can act on '" + l.topic + "' (one of: " + names + ")");
   }

@@ -151,9 +151,9 @@ GoalConfig read_goal(const Value& v) {
 
 // position_control; `defaults` receives obstacle_defaults (k2, c, exit_time_s).
 void read_position_control(const Value& v, Scenario& s, ObstacleConfig& defaults) {
-  const Map m = v.map({"velocity_mode", "k1", "k2", "adapt_leak", "c1", "c2", "alpha_d_m_s",
-                       "tau2_s", "eps1", "fq_hat0", "z2_0_m_s", "obstacle_defaults",
-                       "latency_compensation"});
+  const Map m =
+      v.map({"velocity_mode", "k1", "k2", "adapt_leak", "c1", "c2", "alpha_d_m_s", "tau2_s", "eps1",
+             "fq_hat0", "z2_0_m_s", "obstacle_defaults", "latency_compensation"});
   m.get("latency_compensation", s.position_options.latency_compensation);
   if (auto mode = m.find("velocity_mode")) {
     s.velocity_mode = mode->choice({"known", "unknown"}) == "unknown"
@@ -272,7 +272,8 @@ ChanceConstraintConfig read_chance(const Value& v) {
 PerceptionConfig read_perception(const Value& v) {
   const Map m = v.map({"measurement_cov_m2", "accel_noise_m_s2"});
   PerceptionConfig p;
-  if (auto cov = m.find("measurement_cov_m2")) p.measurement_cov_m2 = checked_covariance_like(*cov, false);
+  if (auto cov = m.find("measurement_cov_m2"))
+    p.measurement_cov_m2 = checked_covariance_like(*cov, false);
   m.get("accel_noise_m_s2", p.accel_noise_m_s2, gt(0));
   return p;
 }

@@ -96,7 +96,7 @@ struct FailsafeConfig {
   double descend_rate_m_s = 0.5;              // bounded descent speed
   double descend_gain_1_s = 2.0;              // vertical speed loop gain
   // mixer, on a stale ThrustTorque: hover thrust, zero torque; optionally motors off later.
-  double mixer_input_timeout_s = 0.02;  // 20 attitude periods
+  double mixer_input_timeout_s = 0.02;    // 20 attitude periods
   double mixer_motors_off_after_s = 0.0;  // 0 = never (Crazyflie: 2 s)
   // position_control, on stale tracks: predict with the last velocity and grow the covariance
   // (CV process noise); older than this, the track is a worst-case obstacle and the vehicle holds.

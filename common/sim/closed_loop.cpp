@@ -82,8 +82,8 @@ void ClosedLoopSimulation::run(const std::function<void(const StepRecord&)>& on_
       if (k % div.attitude == 0) {
         L.state_to_attitude.deliver(ns, [&](const Stamped<QuadState>& m) { att_state = m; });
         L.setpoint_to_attitude.deliver(ns, [&](const Stamped<AttitudeSetpoint>& m) { sp = m; });
-        const Wrench w = attitude_.update(t, sp ? &sp->value : nullptr, sp ? sp->t_s : 0.0,
-                                          att_state.value);
+        const Wrench w =
+            attitude_.update(t, sp ? &sp->value : nullptr, sp ? sp->t_s : 0.0, att_state.value);
         L.wrench_to_mixer.push({w, att_state.t_s}, ns, t, 0, seq);
         L.wrench_to_mixer.deliver(ns, [&](const Stamped<Wrench>& m) { wrench = m; });
         const MixerOutput mo =

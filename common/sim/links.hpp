@@ -42,7 +42,8 @@ struct InProcessLinks {
         truth_to_perception(make_input<Indexed<ObstacleSample>>(s, "ObstacleTruth", "perception")),
         tracks_to_position(
             make_input<Indexed<TrackEstimate>>(s, "ObstacleTrack", "position_control")),
-        setpoint_to_attitude(make_input<AttitudeSetpoint>(s, "AttitudeSetpoint", "attitude_control")),
+        setpoint_to_attitude(
+            make_input<AttitudeSetpoint>(s, "AttitudeSetpoint", "attitude_control")),
         wrench_to_mixer(make_input<Wrench>(s, "ThrustTorque", "mixer")),
         rotors_to_plant(make_input<Vec4>(s, "RotorCommand", "plant_sim")) {}
 

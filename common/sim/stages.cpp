@@ -67,7 +67,8 @@ const std::vector<TrackEstimate>& PerceptionStage::update(
   return tracks_;
 }
 
-const TrackEstimate& PerceptionStage::measure(std::size_t i, double t, const ObstacleSample& truth) {
+const TrackEstimate& PerceptionStage::measure(std::size_t i, double t,
+                                              const ObstacleSample& truth) {
   TrackEstimate& tr = tracks_[i];
   tr.stamp_s = t;
   if (noiseless_) {
@@ -100,8 +101,7 @@ void PositionStage::set_goal(std::vector<Vec3> waypoints_m, double tolerance_m, 
   yaw_rad_ = yaw_rad;
 }
 
-const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x_in,
-                                              double state_time_s,
+const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x_in, double state_time_s,
                                               const std::vector<TrackEstimate>& tracks,
                                               const Mat3& vehicle_cov) {
   QuadState x = x_in;
@@ -119,8 +119,8 @@ const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x_in,
     if (s_.chance.enabled) {  // Prop. 1 with the covariance predicted to t (CV process noise)
       const Mat3 cov = tr.position_cov_m2 + age * age * tr.velocity_cov_m2_s2 +
                        (q * q * age * age * age / 3.0) * Mat3::Identity();
-      r = {chance_constrained_radius(*oc.semi_axes_m, s_.chance.vehicle_radius_m, vehicle_cov,
-                                     cov, s_.chance.delta),
+      r = {chance_constrained_radius(*oc.semi_axes_m, s_.chance.vehicle_radius_m, vehicle_cov, cov,
+                                     s_.chance.delta),
            0.0};
     }
     if (age > fs.track_hold_after_s) {  // worst case: the unseen obstacle may have come closer
@@ -169,7 +169,7 @@ Wrench AttitudeStage::update(double t, const AttitudeSetpoint* sp, double sp_tim
                              const QuadState& x) {
   const FailsafeConfig& fs = s_.failsafe;
   const double age = sp != nullptr ? t - sp_time_s : t;  // none yet: stale since t = 0, and at
-                                                          // least level hover
+                                                         // least level hover
   FailsafeState want = FailsafeState::kNone;
   if (age > fs.attitude_descend_after_s) {
     want = FailsafeState::kDescend;

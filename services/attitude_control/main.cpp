@@ -64,8 +64,8 @@ int main(int argc, char** argv) {
     std::uint64_t seq = 0;
     // At time t [s] of plant step `step`, on the delivered state and setpoint.
     auto compute_and_publish = [&](double t, std::uint64_t step) {
-      const Wrench w = stage.update(t, have_sp ? &sp : nullptr, sp_held.stamp.sim_time_s,
-                                    svc::to_state(held));
+      const Wrench w =
+          stage.update(t, have_sp ? &sp : nullptr, sp_held.stamp.sim_time_s, svc::to_state(held));
       s.update_failsafe(stage.failsafe().state(), t);
       tt.stamp = held.stamp;
       tt.stamp.sim_step = step;

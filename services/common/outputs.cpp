@@ -97,9 +97,10 @@ nlohmann::json fault_counters_to_json(const fault::FaultCounters& c) {
           {"duplicated", c.duplicated},
           {"reordered", c.reordered},
           {"delayed", c.delayed},
-          {"mean_latency_ms", c.messages > c.dropped()
-                                  ? 1e3 * c.sum_latency_s / static_cast<double>(c.messages - c.dropped())
-                                  : 0.0},
+          {"mean_latency_ms",
+           c.messages > c.dropped()
+               ? 1e3 * c.sum_latency_s / static_cast<double>(c.messages - c.dropped())
+               : 0.0},
           {"max_latency_ms", 1e3 * c.max_latency_s}};
 }
 
@@ -124,7 +125,8 @@ void add_fault_reports(nlohmann::json& j, const ClosedLoopSimulation& sim) {
                    {"attitude_control", failsafe_to_json(sim.attitude_failsafe())},
                    {"mixer", failsafe_to_json(sim.mixer_failsafe())}};
   long total = 0;
-  for (const auto* log : {&sim.position_failsafe(), &sim.attitude_failsafe(), &sim.mixer_failsafe()})
+  for (const auto* log :
+       {&sim.position_failsafe(), &sim.attitude_failsafe(), &sim.mixer_failsafe()})
     total += log->activations();
   j["failsafe_activations"] = total;
 }

@@ -111,7 +111,7 @@ int main(int argc, char** argv) {
         tracks_in->wait(std::chrono::milliseconds(20));
       }
     };
-    msg::VehicleState st;  // the latest received
+    msg::VehicleState st;    // the latest received
     msg::VehicleState held;  // the latest delivered; the prior: the initial state at t = 0
     held.stamp = {0, 0.0, 0, 0};
     held.position_m = svc::arr3(sc.initial_state.position_m);
@@ -196,8 +196,8 @@ int main(int argc, char** argv) {
           if (need_tracks)
             stats.input_age("ObstacleTrack").add(now - latest[0].stamp.state_wall_time_ns);
           // The controller's time: the newest state's, advanced by the wall time since it came.
-          const double t = st.stamp.sim_time_s +
-                           static_cast<double>(now - st.stamp.state_wall_time_ns) * 1e-9;
+          const double t =
+              st.stamp.sim_time_s + static_cast<double>(now - st.stamp.state_wall_time_ns) * 1e-9;
           compute_and_publish(t, st.stamp.sim_step);
         }
         s.heartbeat(st.stamp.sim_step);

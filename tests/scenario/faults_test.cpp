@@ -47,9 +47,12 @@ struct Tolerated {
   double latency_ms;
 };
 const Tolerated kTolerated[] = {
-    {"VehicleState", "position_control", 1.0}, {"VehicleState", "attitude_control", 0.0},
-    {"ObstacleTruth", "perception", 50.0},      {"ObstacleTrack", "position_control", 50.0},
-    {"AttitudeSetpoint", "attitude_control", 0.0}, {"ThrustTorque", "mixer", 0.0},
+    {"VehicleState", "position_control", 1.0},
+    {"VehicleState", "attitude_control", 0.0},
+    {"ObstacleTruth", "perception", 50.0},
+    {"ObstacleTrack", "position_control", 50.0},
+    {"AttitudeSetpoint", "attitude_control", 0.0},
+    {"ThrustTorque", "mixer", 0.0},
     {"RotorCommand", "plant_sim", 0.0},
 };
 
@@ -74,9 +77,9 @@ INSTANTIATE_TEST_SUITE_P(Paper, SmallFaults,
 TEST(BeyondTheBound, SetpointOutageEngagesLevelHoverThenDescent) {
   // Position control's setpoints stop reaching attitude control for 3 s from t = 20 s (S1 is at
   // its goal by then): level hover after 50 ms, descent after 1 s, and back when they return.
-  const Flight f = fly("s1_stationary.yaml",
-                       {"faults.links=[{topic: AttitudeSetpoint, outages: [{start_s: 20, "
-                        "duration_s: 3}]}]"});
+  const Flight f =
+      fly("s1_stationary.yaml", {"faults.links=[{topic: AttitudeSetpoint, outages: [{start_s: 20, "
+                                 "duration_s: 3}]}]"});
   EXPECT_FALSE(f.metrics.diverged) << f.metrics.diverged_reason;
   EXPECT_EQ(f.attitude.activations(), 1);
   const auto& tr = f.attitude.transitions();
@@ -102,9 +105,9 @@ TEST(BeyondTheBound, LatencyPastTheTimeoutIsAFailsafeNotAHang) {
 TEST(PerceptionOutage, LongerThanTheTrackLimitHoldsPositionAndStaysSafe) {
   // S2: obstacle 4 moves across the straight line to the goal. Tracks stop for 3 s from t = 1 s,
   // past the 0.5 s limit: the controller holds and grows the stale obstacles' radii.
-  const Flight f = fly("s2_moving.yaml",
-                       {"faults.links=[{topic: ObstacleTrack, outages: [{start_s: 1, "
-                        "duration_s: 3}]}]"});
+  const Flight f =
+      fly("s2_moving.yaml", {"faults.links=[{topic: ObstacleTrack, outages: [{start_s: 1, "
+                             "duration_s: 3}]}]"});
   EXPECT_FALSE(f.metrics.diverged) << f.metrics.diverged_reason;
   EXPECT_EQ(f.metrics.safety_violations, 0);
   EXPECT_EQ(f.position.activations(), 1);

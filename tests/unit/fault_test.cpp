@@ -84,7 +84,8 @@ TEST(FaultChannel, SameSeedSameFatesWhateverTheOrderOfKeys) {
   for (std::size_t i = 0; i < fa.size(); ++i) {
     ASSERT_EQ(fa[i].lost, fb[i].lost);
     ASSERT_EQ(fa[i].latency_s, fb[i].latency_s);
-    differ += fa[i].lost != other.decide(0.0, static_cast<std::uint32_t>(i % 2), i / 2).lost ? 1 : 0;
+    differ +=
+        fa[i].lost != other.decide(0.0, static_cast<std::uint32_t>(i % 2), i / 2).lost ? 1 : 0;
   }
   expect_binomial(differ, 2000, 0.5);  // another seed: independent fates
 }
@@ -129,7 +130,7 @@ TEST(FaultChannel, NormalLatencyRespectsItsFloor) {
     lo = std::min(lo, l);
   }
   EXPECT_GE(lo, 0.002);
-  EXPECT_DOUBLE_EQ(lo, 0.002);  // the floor is hit (P(N(5, 4) < 2) = 23 %)
+  EXPECT_DOUBLE_EQ(lo, 0.002);               // the floor is hit (P(N(5, 4) < 2) = 23 %)
   EXPECT_NEAR(sum / 20000, 0.0055, 0.0003);  // the floor lifts the mean a little above 5 ms
 }
 
