@@ -66,8 +66,10 @@ const LinkFaultSpec* find_link(const FaultConfig& c, const std::string& topic,
   return any;
 }
 
-FaultChannel::FaultChannel(const LinkFaultSpec& spec, std::uint64_t seed)
-    : spec_(spec), link_seed_(splitmix64(seed) ^ hash_string(spec.topic + ">" + spec.reader)) {}
+FaultChannel::FaultChannel(const LinkFaultSpec& spec, std::uint64_t seed, const std::string& link)
+    : spec_(spec),
+      link_seed_(splitmix64(seed) ^
+                 hash_string(link.empty() ? spec.topic + ">" + spec.reader : link)) {}
 
 double FaultChannel::uniform(std::uint32_t key, std::uint64_t seq, std::uint32_t draw) const {
   return hash_uniform(link_seed_, key, seq, draw);

@@ -91,7 +91,9 @@ struct Fate {
 // the Gilbert-Elliott chain of each key, so each key's messages must be offered in sequence.
 class FaultChannel {
  public:
-  FaultChannel(const LinkFaultSpec& spec, std::uint64_t seed);
+  // `link` names the link for the seed ("Topic>reader"); default: the spec's own names. A spec
+  // without a reader applies to several links, and each gets its own draws.
+  FaultChannel(const LinkFaultSpec& spec, std::uint64_t seed, const std::string& link = {});
   // `t_s` is the simulated time of the message (outage windows); `key` tells the instances of a
   // keyed topic apart (obstacle id); `seq` numbers the messages of that key (the sim step).
   Fate decide(double t_s, std::uint32_t key, std::uint64_t seq);

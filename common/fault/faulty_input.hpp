@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <queue>
+#include <string>
 #include <vector>
 
 #include "fault/fault_model.hpp"
@@ -23,9 +24,9 @@ template <class T>
 class FaultyInput {
  public:
   FaultyInput() = default;
-  // `spec` may be null (no faults on this link).
-  FaultyInput(const LinkFaultSpec* spec, std::uint64_t seed) {
-    if (spec != nullptr) channel_ = std::make_unique<FaultChannel>(*spec, seed);
+  // `spec` may be null (no faults on this link); `link` names it ("Topic>reader").
+  FaultyInput(const LinkFaultSpec* spec, std::uint64_t seed, const std::string& link = {}) {
+    if (spec != nullptr) channel_ = std::make_unique<FaultChannel>(*spec, seed, link);
   }
 
   // A message sent at `sent_ns` (the clock deliveries are compared with), of simulated time

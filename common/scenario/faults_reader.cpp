@@ -115,7 +115,9 @@ FailsafeConfig read_failsafe(const Value& v) {
     am.get("descend_rate_m_s", f.descend_rate_m_s, ge(0));
     am.get("descend_gain_1_s", f.descend_gain_1_s, gt(0));
     if (f.attitude_descend_after_s < f.attitude_setpoint_timeout_s) {
-      am.at("descend_after_s").fail("must be >= setpoint_timeout_s");
+      if (am.has("descend_after_s")) am.at("descend_after_s").fail("must be >= setpoint_timeout_s");
+      am.at("setpoint_timeout_s")
+          .fail("must be <= descend_after_s (" + format_number(f.attitude_descend_after_s) + ")");
     }
   }
   if (auto x = m.find("mixer")) {

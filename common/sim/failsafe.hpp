@@ -26,25 +26,29 @@ struct FailsafeTransition {
 // The state of one consumer over a run; records every change.
 class FailsafeLog {
  public:
-  // Returns true if the state changed.
-  bool set(double t_s, FailsafeState s) {
-    if (s == FailsafeState::kNone) nominal_seen_ = true;
+  // Returns true if the state changed. `startup`: the consumer has had no input yet and is
+  // still within its timeout (waiting at start, recorded but not an activation); once the
+  // timeout passes without input, the same state counts as an activation.
+  bool set(double t_s, FailsafeState s, bool startup = false) {
+    const bool count =
+        s != FailsafeState::kNone && !startup && (state_ == FailsafeState::kNone || in_startup_);
+    if (count) ++activations_;
+    if (s == FailsafeState::kNone || !startup) in_startup_ = false;
+    if (startup) in_startup_ = true;
     if (s == state_) return false;
     transitions_.push_back({t_s, state_, s});
-    // Waiting for the first input at start is recorded, not counted as an activation.
-    if (state_ == FailsafeState::kNone && nominal_seen_) ++activations_;
     state_ = s;
     return true;
   }
   FailsafeState state() const { return state_; }
-  // Entries into a non-nominal state after the consumer had once run nominally.
+  // Entries into a non-nominal state, the wait for a first input within its timeout excepted.
   long activations() const { return activations_; }
   const std::vector<FailsafeTransition>& transitions() const { return transitions_; }
 
  private:
   FailsafeState state_ = FailsafeState::kNone;
   long activations_ = 0;
-  bool nominal_seen_ = false;
+  bool in_startup_ = false;
   std::vector<FailsafeTransition> transitions_;
 };
 

@@ -32,7 +32,8 @@ struct LinkReport {
 template <class T>
 fault::FaultyInput<Stamped<T>> make_input(const Scenario& s, const char* topic,
                                           const char* reader) {
-  return fault::FaultyInput<Stamped<T>>(fault::find_link(s.faults, topic, reader), s.faults.seed);
+  return fault::FaultyInput<Stamped<T>>(fault::find_link(s.faults, topic, reader), s.faults.seed,
+                                        std::string(topic) + ">" + reader);
 }
 
 struct InProcessLinks {

@@ -61,15 +61,10 @@ PerceptionStage::PerceptionStage(const Scenario& s)
   }
 }
 
-const std::vector<TrackEstimate>& PerceptionStage::update(
-    double t, const std::vector<ObstacleSample>& truth) {
-  for (std::size_t i = 0; i < truth.size(); ++i) measure(i, t, truth[i]);
-  return tracks_;
-}
-
 const TrackEstimate& PerceptionStage::measure(std::size_t i, double t,
                                               const ObstacleSample& truth) {
   TrackEstimate& tr = tracks_[i];
+  if (t < tr.stamp_s) return tr;  // older than the track (a reordered link): no news
   tr.stamp_s = t;
   if (noiseless_) {
     tr.position_m = truth.position_m;
@@ -176,7 +171,7 @@ Wrench AttitudeStage::update(double t, const AttitudeSetpoint* sp, double sp_tim
   } else if (age > fs.attitude_setpoint_timeout_s || sp == nullptr) {
     want = FailsafeState::kLevelHover;
   }
-  failsafe_.set(t, want);
+  failsafe_.set(t, want, sp == nullptr && age <= fs.attitude_setpoint_timeout_s);
   if (want == FailsafeState::kNone) {
     last_yaw_rad_ = sp->euler_rad.z();
     return update(*sp, x);
@@ -203,7 +198,7 @@ MixerOutput MixerStage::update(double t, const Wrench* w, double w_time_s) {
   } else if (age > fs.mixer_input_timeout_s || w == nullptr) {
     want = FailsafeState::kMixerHover;
   }
-  failsafe_.set(t, want);
+  failsafe_.set(t, want, w == nullptr && age <= fs.mixer_input_timeout_s);
   switch (want) {
     case FailsafeState::kMotorsOff:
       return MixerOutput{};  // rotors stopped

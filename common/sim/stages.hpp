@@ -59,8 +59,8 @@ struct TrackEstimate {
 class PerceptionStage {
  public:
   explicit PerceptionStage(const Scenario& s);
-  const std::vector<TrackEstimate>& update(double t, const std::vector<ObstacleSample>& truth);
-  // One measurement of obstacle i (scenario order) taken at time t [s].
+  // One measurement of obstacle i (scenario order) taken at time t [s]; one older than the
+  // track's last is ignored.
   const TrackEstimate& measure(std::size_t i, double t, const ObstacleSample& truth);
   // The latest track of each obstacle; before its first measurement, the prior.
   const std::vector<TrackEstimate>& tracks() const { return tracks_; }
@@ -92,11 +92,6 @@ class PositionStage {
   const AttitudeSetpoint& update(double t, const QuadState& state, double state_time_s,
                                  const std::vector<TrackEstimate>& tracks,
                                  const Mat3& vehicle_position_cov_m2);
-  const AttitudeSetpoint& update(double t, const QuadState& state,
-                                 const std::vector<TrackEstimate>& tracks,
-                                 const Mat3& vehicle_position_cov_m2) {
-    return update(t, state, t, tracks, vehicle_position_cov_m2);
-  }
   const FailsafeLog& failsafe() const { return failsafe_; }
   const BlfTerms& terms() const { return blf_.last_terms(); }
   double fq_hat() const { return blf_.fq_hat(); }
@@ -139,7 +134,6 @@ class AttitudeStage {
 class MixerStage {
  public:
   explicit MixerStage(const Scenario& s) : s_(s), geometry_(make_mixer_geometry(s)) {}
-  MixerOutput update(const Wrench& w) const { return mix(geometry_, w); }
   // At time t [s] with the thrust/torque of time w_time_s (none yet: nullptr): older than
   // failsafe.mixer_input_timeout_s gives hover thrust with zero torque, and after
   // mixer_motors_off_after_s (when > 0) stopped rotors.

@@ -20,7 +20,8 @@ class FaultyLink {
       : topic_(topic),
         lockstep_(s.lockstep()),
         plant_hz_(s.scenario().rates.plant_hz),
-        in_(fault::find_link(s.scenario().faults, topic, s.name()), s.scenario().faults.seed) {}
+        in_(fault::find_link(s.scenario().faults, topic, s.name()), s.scenario().faults.seed,
+            std::string(topic) + ">" + s.name()) {}
 
   // The clock deliveries are compared with: the time of plant step `step` in lockstep, the wall
   // clock in real time.

@@ -173,10 +173,12 @@ void Service::update_failsafe(FailsafeState state, double t_s) {
                  failsafe_name(failsafe_), failsafe_name(state), t_s, failsafe_unlogged_);
     failsafe_logged_ns_ = now;
     failsafe_unlogged_ = 0;
+    ++failsafe_logged_;
   } else {
     ++failsafe_unlogged_;
   }
   failsafe_ = state;
+  ++failsafe_changes_;
   publish_status();
 }
 
@@ -217,6 +219,10 @@ void Service::linger() {
 }
 
 void Service::write_stats(nlohmann::json stats) const {
+  if (failsafe_changes_ > 0) {  // the changes the 1 Hz log left out are summed up here
+    spdlog::info("failsafe: {} changes in all ({} not logged one by one), final state {}",
+                 failsafe_changes_, failsafe_changes_ - failsafe_logged_, failsafe_name(failsafe_));
+  }
   stats["service"] = name();
   stats["vendor"] = bus::vendor_name(vendor_);
   stats["mode"] = lockstep() ? "lockstep" : "realtime";

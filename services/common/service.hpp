@@ -111,8 +111,9 @@ class Service {
   void set_state(ServiceState s);
   // Call often from the main loop: publishes a heartbeat at 1 Hz with the last step handled.
   void heartbeat(std::uint64_t last_sim_step);
-  // Publishes a change of this service's failsafe state on ServiceStatus and logs it (at most
-  // once a second; the rest are counted in the next line). `t_s` is the run's time.
+  // Publishes every change of this service's failsafe state on ServiceStatus and logs it (at
+  // most one line a second; the others are counted in the next line and in a summary written
+  // with the stats). `t_s` is the run's time.
   void update_failsafe(FailsafeState state, double t_s);
   // Writes <out>/<name>.json: `stats` plus the event counters.
   void write_stats(nlohmann::json stats) const;
@@ -146,6 +147,8 @@ class Service {
   FailsafeState failsafe_ = FailsafeState::kNone;
   std::int64_t failsafe_logged_ns_ = 0;
   long failsafe_unlogged_ = 0;
+  long failsafe_changes_ = 0;
+  long failsafe_logged_ = 0;
   std::uint64_t last_step_ = 0;
   std::int64_t last_heartbeat_ns_ = 0;
 };

@@ -50,6 +50,10 @@ int main(int argc, char** argv) {
         // Real time: the input stopped. Keep commanding (the failsafe) from the last one's time
         // advanced by the wall clock, at the timeout's rate.
         if (!s.lockstep() && last_input_ns > 0) {
+          link.deliver(runtime::monotonic_ns(), [&](const msg::ThrustTorque& m) {
+            held = m;
+            have_held = true;
+          });
           const double t = step_time(static_cast<long long>(tt.stamp.sim_step), sc.rates.plant_hz) +
                            static_cast<double>(runtime::monotonic_ns() - last_input_ns) * 1e-9;
           mix_and_publish(t, tt.stamp.sim_step);

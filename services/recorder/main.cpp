@@ -100,7 +100,7 @@ int main(int argc, char** argv) {
     app.add_option("--file", file, "MCAP file (default: <out>/recording.mcap)");
     app.add_option("--compression", compression, "zstd or none")->capture_default_str();
     app.add_option("--topics", only, "Comma list of topics to record (default: all)");
-    app.add_option("--flush-ms", flush_ms, "Close the open chunk and fsync this often [ms]")
+    app.add_option("--flush-ms", flush_ms, "Close the open chunk and flush it to the file this often [ms]")
         ->capture_default_str()
         ->check(CLI::Range(10, 10000));
   });

@@ -97,7 +97,8 @@ TEST(BeyondTheBound, LatencyPastTheTimeoutIsAFailsafeNotAHang) {
   // 50 ms on the inner loop's input is beyond any bound: the run ends (it does not hang), the
   // mixer's failsafe engages, and metrics report it.
   const Flight f = fly("s2_moving.yaml", {link("ThrustTorque", "mixer", 50.0, 0.0)});
-  EXPECT_GT(f.mixer.transitions().size(), 0u);
+  EXPECT_EQ(f.mixer.activations(), 1);  // from the end of its 20 ms timeout, never left
+  ASSERT_EQ(f.mixer.transitions().size(), 1u);
   EXPECT_EQ(f.mixer.state(), FailsafeState::kMixerHover);
   EXPECT_GT(f.metrics.sim_steps, 0);
 }
@@ -118,6 +119,16 @@ TEST(PerceptionOutage, LongerThanTheTrackLimitHoldsPositionAndStaysSafe) {
   EXPECT_EQ(tr[1].to, FailsafeState::kNone);
   EXPECT_NEAR(tr[1].t_s, 4.0, 0.021);  // the first track after the outage (50 Hz)
   EXPECT_TRUE(f.metrics.time_to_goal_s.has_value());
+}
+
+TEST(PerceptionStage, AMeasurementOlderThanTheTrackIsIgnored) {
+  // A reordering link can deliver an older measurement after a newer one.
+  const Scenario s = load_scenario(kDir + "/s2_moving.yaml");
+  PerceptionStage p(s);
+  p.measure(0, 1.0, {Vec3(1, 2, 3), Vec3::Zero()});
+  p.measure(0, 0.5, {Vec3(9, 9, 9), Vec3::Zero()});
+  EXPECT_EQ(p.tracks()[0].stamp_s, 1.0);
+  EXPECT_EQ(p.tracks()[0].position_m, Vec3(1, 2, 3));
 }
 
 TEST(FaultCounters, ThirtyPercentDropoutOverTenThousandStatesIsBinomial) {

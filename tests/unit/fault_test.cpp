@@ -90,6 +90,18 @@ TEST(FaultChannel, SameSeedSameFatesWhateverTheOrderOfKeys) {
   expect_binomial(differ, 2000, 0.5);  // another seed: independent fates
 }
 
+TEST(FaultChannel, ASpecForEveryReaderDrawsApartForEachLink) {
+  LinkFaultSpec spec;  // no reader: both readers of the topic
+  spec.topic = "VehicleState";
+  spec.drop_probability = 0.5;
+  FaultChannel a(spec, 1, "VehicleState>position_control");
+  FaultChannel b(spec, 1, "VehicleState>attitude_control");
+  int differ = 0;
+  for (int k = 0; k < 2000; ++k)
+    differ += a.decide(0.0, 0, seq(k)).lost != b.decide(0.0, 0, seq(k)).lost;
+  expect_binomial(differ, 2000, 0.5);
+}
+
 TEST(FaultChannel, GilbertElliottLossRateAndBurstLength) {
   LinkFaultSpec spec;
   spec.burst = BurstLossSpec{0.05, 0.25, 0.0, 1.0};
