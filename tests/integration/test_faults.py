@@ -136,8 +136,9 @@ class LockstepFaults(unittest.TestCase):
 class RealTimeFaults(unittest.TestCase):
     def test_wall_clock_latency_shows_in_the_input_age(self):
         """1 ms on VehicleState into attitude_control, real time, 3 s: the attitude loop's input
-        age grows by the injected latency (p50 0.2-0.4 ms without it on this VM; the delayed state
-        is taken at the next state's arrival, so its age is 1-2 ms plus transport)."""
+        age grows by the injected latency. The delayed state is due when the next one arrives,
+        give or take jitter, so the age is the latency plus up to one state period (1 ms) plus
+        transport: measured p50 1.4 and 2.0 ms with it, 0.09 ms without, on this VM."""
         with tempfile.TemporaryDirectory(prefix="blf_rtfault_") as tmp:
             out = pathlib.Path(tmp)
             rc, log = launch(S1, out, "--mode", "realtime", "--vendor", "cyclonedds",
@@ -150,7 +151,7 @@ class RealTimeFaults(unittest.TestCase):
             self.assertEqual(counters["max_latency_ms"], 1.0)
             age = m["services"]["attitude_control"]["loop"]["input_age_ms"]["VehicleState"]
             self.assertGreater(age["p50"], 1.0, age)
-            self.assertLess(age["p50"], 2.5, age)
+            self.assertLess(age["p50"], 3.0, age)  # latency + period + 1 ms of transport
 
 
 class CrashRestart(unittest.TestCase):

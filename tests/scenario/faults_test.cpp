@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "control/chance_radius.hpp"
 #include "scenario/scenario.hpp"
 #include "sim/closed_loop.hpp"
 
@@ -119,6 +120,37 @@ TEST(PerceptionOutage, LongerThanTheTrackLimitHoldsPositionAndStaysSafe) {
   EXPECT_EQ(tr[1].to, FailsafeState::kNone);
   EXPECT_NEAR(tr[1].t_s, 4.0, 0.021);  // the first track after the outage (50 Hz)
   EXPECT_TRUE(f.metrics.time_to_goal_s.has_value());
+}
+
+TEST(StaleTracks, Prop1RadiusGrowsWithTheTrackAgeThenTheHoldAddsItsWorstCase) {
+  const Scenario s = load_scenario(
+      kDir + "/s2_moving.yaml",
+      {"chance_constraint={enabled: true, delta: 0.05, vehicle_radius_m: 0.2, "
+       "vehicle_position_cov_m2: [0.01, 0.01, 0.01]}",
+       "obstacles[0].semi_axes_m=[1.0, 1.0, 1.2]", "obstacles[1].semi_axes_m=[3.0, 3.0, 3.5]",
+       "obstacles[2].semi_axes_m=[2.0, 2.5, 2.0]", "obstacles[3].semi_axes_m=[3.5, 3.0, 3.0]",
+       "obstacles[3].position_cov_m2=[0.05, 0.05, 0.05]"});
+  PositionStage pc(s);
+  std::vector<TrackEstimate> tracks = prior_tracks(s);
+  for (auto& tr : tracks) tr.stamp_s = 1.0;  // the last measurement, at 1 s
+  const Mat3 vcov = s.chance.vehicle_position_cov_m2;
+  const double q = s.perception.accel_noise_m_s2;
+  auto expected = [&](double age) {  // Prop. 1 on the covariance predicted over `age` (CV model)
+    const ObstacleConfig& o = s.obstacles[3];
+    const Mat3 cov = o.position_cov_m2 + (q * q * age * age * age / 3.0) * Mat3::Identity();
+    return chance_constrained_radius(*o.semi_axes_m, 0.2, vcov, cov, 0.05);
+  };
+  pc.update(1.0, s.initial_state, 1.0, tracks, vcov);
+  const double r0 = pc.radii()[3];
+  EXPECT_DOUBLE_EQ(r0, expected(0.0));
+  pc.update(1.4, s.initial_state, 1.4, tracks, vcov);
+  EXPECT_DOUBLE_EQ(pc.radii()[3], expected(0.4));
+  EXPECT_GT(pc.radii()[3], r0);
+  EXPECT_EQ(pc.failsafe().state(), FailsafeState::kNone);
+  // Past the 0.5 s limit: hold, and the worst-case growth (0.1 m/s) on top.
+  pc.update(1.7, s.initial_state, 1.7, tracks, vcov);
+  EXPECT_EQ(pc.failsafe().state(), FailsafeState::kTrackHold);
+  EXPECT_NEAR(pc.radii()[3], expected(0.7) + 0.1 * 0.2, 1e-12);
 }
 
 TEST(PerceptionStage, AMeasurementOlderThanTheTrackIsIgnored) {
