@@ -37,13 +37,14 @@ gtest_discover_tests(scenario_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 
 target_sources(scenario_tests PRIVATE scenario/modes_test.cpp scenario/faults_test.cpp)
 
 # Integration tests: the executables, run as a user runs them.
-add_executable(integration_tests integration/inprocess_runner_test.cpp)
-target_link_libraries(integration_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main
+add_executable(integration_tests integration/inprocess_runner_test.cpp
+                                 integration/blf_rec_replay_test.cpp)
+target_link_libraries(integration_tests PRIVATE nlohmann_json::nlohmann_json blf_mcap GTest::gtest_main
                                                 blf_warnings)
 target_compile_definitions(integration_tests PRIVATE
   BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios"
-  BLF_INPROCESS_BIN="$<TARGET_FILE:blf_inprocess>")
-add_dependencies(integration_tests blf_inprocess)
+  BLF_INPROCESS_BIN="$<TARGET_FILE:blf_inprocess>" BLF_REC_BIN="$<TARGET_FILE:blf_rec>")
+add_dependencies(integration_tests blf_inprocess blf_rec)
 gtest_discover_tests(integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS integration)
 
 # Bus integration tests: real DDS on loopback for every (writer, reader) vendor pair, the

@@ -75,7 +75,6 @@ int replay(const ReplayOptions& o) {
     throw std::invalid_argument("--vendor: '" + o.vendor + "' is not fastdds or cyclonedds");
   const bus::TimingMode mode =
       o.mode == "realtime" ? bus::TimingMode::kRealTime : bus::TimingMode::kLockstep;
-  auto p = bus::make_participant(*vendor, {o.domain, "blf_rec replay"}, [](const bus::Event&) {});
   std::map<std::string, bus::TopicId> ids;
   std::map<std::string, std::string> type_of;  // topic -> type name
 #define BLF_ID(Type, Name)           \
@@ -83,11 +82,25 @@ int replay(const ReplayOptions& o) {
   type_of[Name] = std::string(msg::kIdlModule) + "::" #Type;
   BLF_FOR_EACH_TOPIC(BLF_ID)
 #undef BLF_ID
-  std::map<std::uint16_t, std::pair<std::unique_ptr<bus::RawCdrWriter>, std::string>> writers;
+  // Only our own type goes onto our topic (the consumers decode it as that): checked before
+  // anything is put on the wire.
+  std::map<std::uint16_t, std::string> selected_channels;  // channel id -> topic
   for (const auto& [id, ch] : r.channels()) {
     if ((!wanted.empty() && !wanted.count(ch.topic)) || !ids.count(ch.topic)) continue;
-    writers[id] = {p->make_cdr_writer(ids[ch.topic], bus::qos_for(ids[ch.topic], mode, {})),
-                   r.schemas().at(ch.schema_id).name};
+    const auto schema = r.schemas().find(ch.schema_id);
+    if (schema == r.schemas().end() || schema->second.name != type_of[ch.topic]) {
+      throw std::invalid_argument(
+          "replay: channel " + std::to_string(id) + " (" + ch.topic + ") has " +
+          (schema == r.schemas().end() ? "no schema" : "schema " + schema->second.name) +
+          "; expected " + type_of[ch.topic]);
+    }
+    selected_channels[id] = ch.topic;
+  }
+  auto p = bus::make_participant(*vendor, {o.domain, "blf_rec replay"}, [](const bus::Event&) {});
+  std::map<std::uint16_t, std::pair<std::unique_ptr<bus::RawCdrWriter>, std::string>> writers;
+  for (const auto& [id, topic] : selected_channels) {
+    writers[id] = {p->make_cdr_writer(ids[topic], bus::qos_for(ids[topic], mode, {})),
+                   type_of[topic]};
   }
   std::unique_ptr<bus::RawCdrReader> pace;
   if (!o.paced_by.empty()) {
