@@ -39,13 +39,8 @@ int main(int argc, char** argv) {
         "plant_sim (VehicleState), position_control (AttitudeSetpoint) and mixer (ThrustTorque)");
     s.mark_ready();
 
-    msg::VehicleState st;    // the latest received
-    msg::VehicleState held;  // the latest delivered; the prior: the initial state at t = 0
-    held.stamp = {0, 0.0, 0, 0};
-    held.position_m = svc::arr3(sc.initial_state.position_m);
-    held.velocity_m_s = svc::arr3(sc.initial_state.velocity_m_s);
-    held.euler_rad = svc::arr3(sc.initial_state.euler_rad);
-    held.body_rate_rad_s = svc::arr3(sc.initial_state.body_rate_rad_s);
+    msg::VehicleState st;                                     // the latest received
+    msg::VehicleState held = svc::initial_state_message(sc);  // the latest delivered
     msg::AttitudeSetpoint sp_msg, sp_held;
     AttitudeSetpoint sp;
     bool have_sp = false;

@@ -6,12 +6,25 @@
 // on the wall clock. Outage windows are in simulated time in both modes.
 #include <nlohmann/json.hpp>
 
+#include "common/convert.hpp"
 #include "common/outputs.hpp"
 #include "common/service.hpp"
 #include "fault/faulty_input.hpp"
 #include "sim/stages.hpp"
 
 namespace blf::svc {
+
+// What a consumer of VehicleState holds before its link delivers anything: the scenario's initial
+// state, stamped t = 0 (as the in-process runner does).
+inline msg::VehicleState initial_state_message(const Scenario& sc) {
+  msg::VehicleState m{};
+  m.stamp = {0, 0.0, 0, 0};
+  m.position_m = arr3(sc.initial_state.position_m);
+  m.velocity_m_s = arr3(sc.initial_state.velocity_m_s);
+  m.euler_rad = arr3(sc.initial_state.euler_rad);
+  m.body_rate_rad_s = arr3(sc.initial_state.body_rate_rad_s);
+  return m;
+}
 
 template <class T>
 class FaultyLink {

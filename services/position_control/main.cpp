@@ -111,13 +111,8 @@ int main(int argc, char** argv) {
         tracks_in->wait(std::chrono::milliseconds(20));
       }
     };
-    msg::VehicleState st;    // the latest received
-    msg::VehicleState held;  // the latest delivered; the prior: the initial state at t = 0
-    held.stamp = {0, 0.0, 0, 0};
-    held.position_m = svc::arr3(sc.initial_state.position_m);
-    held.velocity_m_s = svc::arr3(sc.initial_state.velocity_m_s);
-    held.euler_rad = svc::arr3(sc.initial_state.euler_rad);
-    held.body_rate_rad_s = svc::arr3(sc.initial_state.body_rate_rad_s);
+    msg::VehicleState st;                                     // the latest received
+    msg::VehicleState held = svc::initial_state_message(sc);  // the latest delivered
     bool have_held = false;
     auto deliver_state = [&](std::int64_t now_ns) {
       state_link.deliver(now_ns, [&](const msg::VehicleState& m) {
