@@ -81,6 +81,8 @@ class RawWriter {
   virtual ~RawWriter() = default;
   virtual void write(const void* msg) = 0;
   virtual int matched_readers() const = 0;
+  // As RawCdrWriter::wait_acknowledged.
+  virtual bool wait_acknowledged(std::chrono::nanoseconds timeout) = 0;
 };
 
 class RawReader {
@@ -160,6 +162,10 @@ class Writer {
   Writer(Participant& p, const QosProfile& qos) : w_(p.make_writer(TopicOf<T>::id, qos)) {}
   void write(const T& m) { w_->write(&m); }
   int matched_readers() const { return w_->matched_readers(); }
+  // Until every matched reliable reader has acknowledged what was written (false on timeout).
+  bool wait_acknowledged(std::chrono::nanoseconds timeout) {
+    return w_->wait_acknowledged(timeout);
+  }
 
  private:
   std::unique_ptr<RawWriter> w_;

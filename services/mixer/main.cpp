@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
       if (!woke) {
         // Real time: the input stopped. Keep commanding (the failsafe) from the last one's time
         // advanced by the wall clock, at the timeout's rate.
-        if (!s.lockstep() && last_input_ns > 0) {
+        if (!s.lockstep() && last_input_ns > 0 && !s.plant_finished()) {
           link.deliver(runtime::monotonic_ns(), [&](const msg::ThrustTorque& m) {
             held = m;
             have_held = true;

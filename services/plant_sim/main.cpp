@@ -188,6 +188,15 @@ int main(int argc, char** argv) {
       if (!s.lockstep() && runtime::monotonic_ns() > next) stats.missed_deadline();
     }
     const double wall = static_cast<double>(runtime::monotonic_ns() - start) * 1e-9;
+    // Lockstep: the last samples must reach every reader (the recorder included) before
+    // FINISHED ends the run and this process deletes its writers. (Real-time streams are best
+    // effort: nothing is acknowledged.)
+    if (s.lockstep()) {
+      const auto wait = std::chrono::seconds(2);
+      if (!state_out->wait_acknowledged(wait) || !truth_out->wait_acknowledged(wait)) {
+        spdlog::warn("the last VehicleState or ObstacleTruth not acknowledged within 2 s");
+      }
+    }
     const RunMetrics& m = metrics.result();
     s.set_state(runtime::stop_requested() ? svc::ServiceState::kFailed
                                           : svc::ServiceState::kFinished);

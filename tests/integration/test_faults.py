@@ -194,10 +194,13 @@ class CrashRestart(unittest.TestCase):
         # At least the gap; a restarted process's first tens of ms can miss the 20 ms timeout
         # once more on a loaded 2-core machine.
         self.assertGreaterEqual(mixer["activations"], 1)
-        first = mixer["first_transitions"][0]
+        first, back = mixer["first_transitions"][:2]
         self.assertEqual(first["to"], "mixer_hover")
         self.assertGreater(first["t_s"], 1.5)  # killed 2 s after ready: not at the start
-        self.assertEqual(mixer["final_state"], "none")
+        # The restarted attitude controller took over (the state at exit is no evidence: the
+        # input also stops when the run ends).
+        self.assertEqual(back["to"], "none")
+        self.assertLess(back["t_s"], first["t_s"] + 1.5)
         self.assertEqual(log.count("] ready"), 2)
 
     def test_mixer_gap_holds_the_last_rotor_command(self):
@@ -211,8 +214,13 @@ class CrashRestart(unittest.TestCase):
         m, log = self.fly("perception", 2.0, 1.0)
         pc = m["services"]["position_control"]["failsafe"]
         self.assertGreaterEqual(pc["activations"], 1)
-        self.assertIn("track_hold", [t["to"] for t in pc["first_transitions"]])
-        self.assertEqual(pc["final_state"], "none")
+        hold, back = pc["first_transitions"][:2]
+        self.assertEqual(hold["to"], "track_hold")
+        self.assertGreater(hold["t_s"], 2.0)  # killed 2 s after ready, held 0.5 s later
+        # The restarted perception's tracks end the hold (the state at exit is no evidence: the
+        # plant's truth stops when the run ends).
+        self.assertEqual(back["to"], "none")
+        self.assertLess(back["t_s"], hold["t_s"] + 2.0)
 
 
 if __name__ == "__main__":

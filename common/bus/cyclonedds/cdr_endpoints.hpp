@@ -158,8 +158,7 @@ class CycCdrWriter final : public RawCdrWriter, WriterBase {
   }
   int matched_readers() const override { return matched(); }
   bool wait_acknowledged(std::chrono::nanoseconds timeout) override {
-    return dds_wait_for_acks(writer_, static_cast<dds_duration_t>(timeout.count())) ==
-           DDS_RETCODE_OK;
+    return acknowledged(timeout);
   }
 
  private:

@@ -104,6 +104,10 @@ class WriterBase {
     if (dds_get_publication_matched_status(writer_, &st) != DDS_RETCODE_OK) return 0;
     return static_cast<int>(st.current_count);
   }
+  bool acknowledged(std::chrono::nanoseconds timeout) const {
+    return dds_wait_for_acks(writer_, static_cast<dds_duration_t>(timeout.count())) ==
+           DDS_RETCODE_OK;
+  }
 
  protected:
   ListenerCtx ctx_;  // listener argument: outlives writer_ (deleted first)
@@ -193,6 +197,9 @@ class CycWriter final : public RawWriter, WriterBase {
     if (rc != DDS_RETCODE_OK) fail("write failed on", ctx_.topic.c_str(), rc);
   }
   int matched_readers() const override { return matched(); }
+  bool wait_acknowledged(std::chrono::nanoseconds timeout) override {
+    return acknowledged(timeout);
+  }
 };
 
 template <class T, class V>

@@ -47,6 +47,12 @@ class WriterBase {
     if (w_->write(data, dds::HANDLE_NIL) != ReturnCode_t::RETCODE_OK)
       throw BusError("Fast DDS: write failed on " + name_);
   }
+  bool acknowledged(std::chrono::nanoseconds timeout) {
+    const auto s = std::chrono::duration_cast<std::chrono::seconds>(timeout);
+    const eprosima::fastrtps::Duration_t d(static_cast<std::int32_t>(s.count()),
+                                           static_cast<std::uint32_t>((timeout - s).count()));
+    return w_->wait_for_acknowledgments(d) == ReturnCode_t::RETCODE_OK;
+  }
 
  protected:
   std::shared_ptr<Core> core_;
@@ -100,6 +106,9 @@ class FastWriter final : public RawWriter, WriterBase {
     publish(&d);
   }
   int matched_readers() const override { return matched(); }
+  bool wait_acknowledged(std::chrono::nanoseconds timeout) override {
+    return acknowledged(timeout);
+  }
 };
 
 template <class Msg>
@@ -164,10 +173,7 @@ class FastCdrWriter final : public RawCdrWriter, WriterBase {
   }
   int matched_readers() const override { return matched(); }
   bool wait_acknowledged(std::chrono::nanoseconds timeout) override {
-    const auto s = std::chrono::duration_cast<std::chrono::seconds>(timeout);
-    const eprosima::fastrtps::Duration_t d(static_cast<std::int32_t>(s.count()),
-                                           static_cast<std::uint32_t>((timeout - s).count()));
-    return w_->wait_for_acknowledgments(d) == ReturnCode_t::RETCODE_OK;
+    return acknowledged(timeout);
   }
 };
 
