@@ -48,7 +48,9 @@ class NfqDelay(unittest.TestCase):
         self.assertEqual(stats["dropped"], 0)
         self.assertGreaterEqual(stats["hold_ms"]["min"], 5.0)
         self.assertLess(stats["hold_ms"]["p50"], 5.5)
-        self.assertAlmostEqual(stats["hold_ms"]["total_s"], 200 * 5.0e-3, delta=200 * 0.5e-3)
+        # Never early in sum either. No upper bound on the sum: one scheduling stall (a 51 ms one
+        # was seen in CI) holds every packet queued behind it, so the tail is the machine's.
+        self.assertGreaterEqual(stats["hold_ms"]["total_s"], 200 * 5.0e-3)
         self.assertEqual(stats["stopped_by"], "SIGTERM")
 
     def test_seeded_loss_drops_the_same_packets(self):
