@@ -18,16 +18,10 @@ import sys
 import tempfile
 import time
 
-try:
-    import matplotlib
-    import numpy  # noqa: F401
-except ImportError as exc:  # e.g. a pyenv python3 shadows Debian's, which has the packages
-    DEBIAN = "/usr/bin/python3"
-    if (os.path.exists(DEBIAN) and not os.environ.get("BLF_PLOT_REEXEC")
-            and os.path.realpath(sys.executable) != os.path.realpath(DEBIAN)):
-        os.environ["BLF_PLOT_REEXEC"] = "1"
-        os.execv(DEBIAN, [DEBIAN, *sys.argv])
-    sys.exit(f"fault_matrix: {exc}: install python3-numpy python3-matplotlib (deploy/setup.sh)")
+import debian_python
+
+debian_python.require("fault_matrix", "numpy", "matplotlib")
+import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

@@ -25,16 +25,11 @@ import os
 import re
 import sys
 
-try:
-    import numpy as np
-    import matplotlib
-except ImportError as exc:  # e.g. a pyenv python3 shadows Debian's, which has the packages
-    DEBIAN = "/usr/bin/python3"
-    if (os.path.exists(DEBIAN) and not os.environ.get("BLF_PLOT_REEXEC")
-            and os.path.realpath(sys.executable) != os.path.realpath(DEBIAN)):
-        os.environ["BLF_PLOT_REEXEC"] = "1"
-        os.execv(DEBIAN, [DEBIAN, *sys.argv])
-    sys.exit(f"plot_figures: {exc}: install python3-numpy python3-matplotlib (deploy/setup.sh)")
+import debian_python
+
+debian_python.require("plot_figures", "numpy", "matplotlib")
+import numpy as np  # noqa: E402
+import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 

@@ -28,6 +28,12 @@ int main(int argc, char** argv) {
     bool have_held = false;
     msg::RotorCommand cmd;
     cmd.vehicle_id = s.vehicle_id();
+    auto deliver = [&](std::int64_t now_ns) {
+      link.deliver(now_ns, [&](const msg::ThrustTorque& m) {
+        held = m;
+        have_held = true;
+      });
+    };
     // At time t [s] of plant step `step`, on the delivered thrust and torque.
     auto mix_and_publish = [&](double t, std::uint64_t step) {
       const Wrench w{held.thrust_N, svc::vec3(held.torque_N_m)};
@@ -50,10 +56,7 @@ int main(int argc, char** argv) {
         // Real time: the input stopped. Keep commanding (the failsafe) from the last one's time
         // advanced by the wall clock, at the timeout's rate.
         if (!s.lockstep() && last_input_ns > 0 && !s.plant_finished()) {
-          link.deliver(runtime::monotonic_ns(), [&](const msg::ThrustTorque& m) {
-            held = m;
-            have_held = true;
-          });
+          deliver(runtime::monotonic_ns());
           const double t = step_time(static_cast<long long>(tt.stamp.sim_step), sc.rates.plant_hz) +
                            static_cast<double>(runtime::monotonic_ns() - last_input_ns) * 1e-9;
           mix_and_publish(t, tt.stamp.sim_step);
@@ -64,10 +67,7 @@ int main(int argc, char** argv) {
       while (in->take(tt)) {
         last_input_ns = runtime::monotonic_ns();
         link.push(tt);
-        link.deliver(link.now_ns(tt.stamp.sim_step), [&](const msg::ThrustTorque& m) {
-          held = m;
-          have_held = true;
-        });
+        deliver(link.now_ns(tt.stamp.sim_step));
         mix_and_publish(step_time(static_cast<long long>(tt.stamp.sim_step), sc.rates.plant_hz),
                         tt.stamp.sim_step);
         if (!s.lockstep()) input_age.add(runtime::monotonic_ns() - held.stamp.state_wall_time_ns);

@@ -1,31 +1,20 @@
 // blf_rec replay refuses a recording whose channel on a system topic has no schema, or another
 // type's: a clear error (exit 2) before anything goes on the wire (no DDS participant is made).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "mcap/mcap_writer.hpp"
+#include "run_command.hpp"
 
 namespace {
 
-struct Result {
-  int exit_code;
-  std::string output;
-};
+using blf::testing::Result;
 
 Result replay(const std::string& file) {
-  const std::string cmd = std::string(BLF_REC_BIN) + " replay " + file + " --fast 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  return blf::testing::run_command(std::string(BLF_REC_BIN) + " replay " + file + " --fast");
 }
 
 std::string write(const std::string& name, bool with_schema) {

@@ -1,5 +1,6 @@
 """What the Python integration tests share: where the binaries are, the loopback DDS environment,
 and a fresh DDS domain per launch."""
+import csv
 import os
 import pathlib
 
@@ -14,6 +15,24 @@ def fresh_domain():
     test process, used: a run must never discover the leftovers of another."""
     _launches[0] += 1
     return 1 + (os.getpid() * 7 + _launches[0] * 31) % 200
+
+
+def alive(pid):
+    """True while `pid` runs (a zombie of ours does not count)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:
+        return pathlib.Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except OSError:
+        return False
+
+
+def rows(path):
+    """A CSV file as a list of dicts."""
+    with open(path) as f:
+        return list(csv.DictReader(f))
 
 
 def dds_env():

@@ -1,14 +1,14 @@
 // The blf_inprocess executable, run as a user runs it: files written, metrics.json keys, exit
 // codes, and clear errors on bad input.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+
+#include "run_command.hpp"
 
 namespace {
 
@@ -16,19 +16,10 @@ namespace fs = std::filesystem;
 const std::string kRunner = BLF_INPROCESS_BIN;
 const std::string kDir = BLF_SCENARIO_DIR;
 
-struct Result {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
+using blf::testing::Result;
 
 Result run(const std::string& args) {
-  const std::string cmd = kRunner + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  return blf::testing::run_command(kRunner + " " + args);
 }
 
 fs::path fresh_dir(const std::string& name) {

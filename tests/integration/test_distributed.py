@@ -13,7 +13,7 @@ import tempfile
 import time
 import unittest
 
-from blf_testing import REALTIME_S1_OFF_PATH, fresh_domain
+from blf_testing import REALTIME_S1_OFF_PATH, alive, fresh_domain
 
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -37,18 +37,6 @@ def launch(scenario, out, domain, *extra, timeout=300):
 
 def pids_started(output):
     return [int(p) for p in re.findall(r"\(pid (\d+),", output)]
-
-
-def alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    # A zombie of ours would still answer; read its state.
-    try:
-        return pathlib.Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
-    except OSError:
-        return False
 
 
 def read_csv(path, columns):

@@ -12,7 +12,7 @@ import sys
 import tempfile
 import unittest
 
-from blf_testing import REALTIME_S1_OFF_PATH, dds_env, fresh_domain
+from blf_testing import REALTIME_S1_OFF_PATH, alive, dds_env, fresh_domain, rows
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = pathlib.Path(os.environ.get("BLF_BIN_DIR", ROOT / "build" / "services"))
@@ -42,13 +42,6 @@ def launch(scenario, out, *extra, timeout=300):
     return r.returncode, r.stdout + r.stderr
 
 
-def alive(pid):
-    try:
-        return pathlib.Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
-    except OSError:
-        return False
-
-
 def fault_set(faults):
     """The same faults as one scenario override, for the in-process runner."""
     links = []
@@ -57,11 +50,6 @@ def fault_set(faults):
         topic, _, reader = link.partition("@")
         links.append("{topic: %s, reader: %s, %s}" % (topic, reader, spec.strip()[1:-1]))
     return "faults.links=[" + ", ".join(links) + "]"
-
-
-def rows(path):
-    with open(path) as f:
-        return list(csv.DictReader(f))
 
 
 class LockstepFaults(unittest.TestCase):

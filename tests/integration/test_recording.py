@@ -1,6 +1,5 @@
 """Recording the system's DDS traffic to MCAP, and the blf_rec tool: info, export, recover and
 replay, through the real processes (loopback only)."""
-import csv
 import json
 import os
 import pathlib
@@ -10,7 +9,7 @@ import tempfile
 import time
 import unittest
 
-from blf_testing import REALTIME_S1_OFF_PATH, dds_env, fresh_domain
+from blf_testing import REALTIME_S1_OFF_PATH, dds_env, fresh_domain, rows
 
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -39,11 +38,6 @@ def rec(*args, timeout=120):
     r = subprocess.run([str(BIN / "blf_rec"), *map(str, args)], capture_output=True, text=True,
                        timeout=timeout, env=dds_env())
     return r.returncode, r.stdout + r.stderr
-
-
-def rows(path):
-    with open(path) as f:
-        return list(csv.DictReader(f))
 
 
 class Recording(unittest.TestCase):
