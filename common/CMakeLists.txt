@@ -5,7 +5,9 @@ target_link_libraries(blf_model PUBLIC Eigen3::Eigen PRIVATE blf_warnings)
 
 add_library(blf_control
   control/scaling.cpp control/blf_position.cpp control/attitude_extraction.cpp
-  control/amfc_attitude.cpp control/mixer.cpp control/chance_radius.cpp control/waypoints.cpp)
+  control/amfc_attitude.cpp control/mixer.cpp control/chance_radius.cpp control/waypoints.cpp
+  control/thrust_set.cpp control/halfspace_projection.cpp control/safety_filter.cpp
+  control/state_predictor.cpp)
 target_link_libraries(blf_control PUBLIC blf_model PRIVATE blf_warnings)
 
 # Closed-loop composition of the library at the distributed system's loop rates.

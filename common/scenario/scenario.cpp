@@ -149,12 +149,34 @@ GoalConfig read_goal(const Value& v) {
   return g;
 }
 
+SafetyFilterConfig read_safety_filter(const Value& v) {
+  const Map m = v.map({"enabled", "standoff_m", "barrier_rate_1_s", "attitude_lag_s",
+                       "predict_state", "braking_fraction", "thrust_reserve_fraction",
+                       "force_disturbance_bound_N", "obstacle_accel_bound_m_s2",
+                       "tangential_bias_m_s2", "velocity_sigmas", "unlimited_thrust_to_weight"});
+  SafetyFilterConfig c;
+  m.get("enabled", c.enabled);
+  m.get("standoff_m", c.standoff_m, ge(0));
+  m.get("barrier_rate_1_s", c.barrier_rate_1_s, gt(0));
+  m.get("attitude_lag_s", c.attitude_lag_s, interval(0, true, 1, false));
+  m.get("predict_state", c.predict_state);
+  m.get("braking_fraction", c.braking_fraction, interval(0, true, 1, false));
+  m.get("thrust_reserve_fraction", c.thrust_reserve_fraction, interval(0, false, 0.9, false));
+  m.get("force_disturbance_bound_N", c.force_disturbance_bound_N, ge(0));
+  m.get("obstacle_accel_bound_m_s2", c.obstacle_accel_bound_m_s2, ge(0));
+  m.get("tangential_bias_m_s2", c.tangential_bias_m_s2, ge(0));
+  m.get("velocity_sigmas", c.velocity_sigmas, ge(0));
+  m.get("unlimited_thrust_to_weight", c.unlimited_thrust_to_weight, gt(1));
+  return c;
+}
+
 // position_control; `defaults` receives obstacle_defaults (k2, c, exit_time_s).
 void read_position_control(const Value& v, Scenario& s, ObstacleConfig& defaults) {
   const Map m =
       v.map({"velocity_mode", "k1", "k2", "adapt_leak", "c1", "c2", "alpha_d_m_s", "tau2_s", "eps1",
-             "fq_hat0", "z2_0_m_s", "obstacle_defaults", "latency_compensation"});
+             "fq_hat0", "z2_0_m_s", "obstacle_defaults", "latency_compensation", "safety_filter"});
   m.get("latency_compensation", s.position_options.latency_compensation);
+  if (auto sf = m.find("safety_filter")) s.position_options.safety_filter = read_safety_filter(*sf);
   if (auto mode = m.find("velocity_mode")) {
     s.velocity_mode = mode->choice({"known", "unknown"}) == "unknown"
                           ? ObstacleVelocityMode::kUnknown
@@ -329,6 +351,20 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
   if (auto fa = root.find("faults")) s.faults = scenario_detail::read_faults(*fa);
   if (s.faults.seed == 0) s.faults.seed = s.seed;
   if (auto fs = root.find("failsafe")) s.failsafe = scenario_detail::read_failsafe(*fs);
+  const SafetyFilterConfig& sf = s.position_options.safety_filter;
+  const RotorGeometry& rot = s.vehicle.rotors;
+  if (sf.enabled && rot.max_speed_rad_s > 0.0 && rot.actuator == ActuatorModel::kRotors) {
+    const double usable = (1.0 - sf.thrust_reserve_fraction) * 4.0 * rot.lift_coeff *
+                          rot.max_speed_rad_s * rot.max_speed_rad_s;
+    const double weight = s.vehicle.mass_kg * s.vehicle.gravity_m_s2;
+    if (!(usable > 1.05 * weight)) {
+      throw ScenarioError(origin, "vehicle.rotors.max_speed_rad_s",
+                          "the safety filter needs a usable thrust (" + format_number(usable) +
+                              " N after position_control.safety_filter.thrust_reserve_fraction) "
+                              "above 1.05 times the weight (" +
+                              format_number(weight) + " N)");
+    }
+  }
   if (s.chance.enabled) {
     for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
       if (!s.obstacles[i].semi_axes_m) {

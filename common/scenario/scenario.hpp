@@ -107,11 +107,29 @@ struct FailsafeConfig {
   double stale_radius_max_growth_m = 0.5;
 };
 
+// position_control.safety_filter: the safety layer beyond the paper between (12a) and
+// (29)-(30) (docs/safety_filter.md). Off by default: the paper's design flies unchanged.
+struct SafetyFilterConfig {
+  bool enabled = false;
+  double standoff_m = 0.1;                   // delta_0, kept beyond R_i
+  double barrier_rate_1_s = 5.0;             // gamma of hdot >= -gamma h
+  double attitude_lag_s = 0.06;              // response lag of the attitude loop (measured)
+  bool predict_state = true;                 // predict over the state's age with sent commands
+  double braking_fraction = 0.8;             // of the braking capacity, for the braking distance
+  double thrust_reserve_fraction = 0.1;      // of 4 k_l omega_max^2, kept for the torques
+  double force_disturbance_bound_N = 1.0;    // |f_d| bound
+  double obstacle_accel_bound_m_s2 = 2.0;    // |x_ddot_o| bound
+  double tangential_bias_m_s2 = 1.0;         // head-on deadlock breaker
+  double velocity_sigmas = 2.0;              // track velocity std added to the closing speed
+  double unlimited_thrust_to_weight = 50.0;  // the thrust bound when rotors are unlimited
+};
+
 // Options of the position controller that are not in the paper.
 struct PositionOptions {
   // Predict the vehicle state forward by the age of the VehicleState it uses (the stamps carry
   // it): p += v * age. Off by default (the paper has no latency).
   bool latency_compensation = false;
+  SafetyFilterConfig safety_filter;
 };
 
 struct OutputConfig {

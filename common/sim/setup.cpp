@@ -1,6 +1,7 @@
 #include "sim/setup.hpp"
 
 #include <cmath>
+#include <numbers>
 
 #include "control/chance_radius.hpp"
 
@@ -31,6 +32,41 @@ AmfcParams make_amfc_params(const Scenario& s) {
   AmfcParams p = s.amfc;
   p.euler_accel_feedforward = !s.fixes.zero_euler_accel_feedforward;
   p.v_hat_limit = s.fixes.adaptive_gain_projection ? s.fixes.v_hat_limit : 0.0;
+  return p;
+}
+
+SafetyFilterParams make_safety_filter_params(const Scenario& s) {
+  const SafetyFilterConfig& c = s.position_options.safety_filter;
+  const double weight = s.vehicle.mass_kg * s.vehicle.gravity_m_s2;
+  const RotorGeometry& r = s.vehicle.rotors;
+  SafetyFilterParams p;
+  p.mass_kg = s.vehicle.mass_kg;
+  p.gravity_m_s2 = s.vehicle.gravity_m_s2;
+  p.linear_drag_kg_s = s.vehicle.linear_drag_kg_s;
+  p.thrust.u3_min_N = s.fixes.thrust_floor ? s.fixes.u3_min_fraction_of_weight * weight : 0.0;
+  p.thrust.tilt_max_rad =
+      s.fixes.thrust_floor ? s.fixes.tilt_limit_rad : 85.0 * std::numbers::pi / 180.0;
+  const bool limited = r.max_speed_rad_s > 0.0 && r.actuator == ActuatorModel::kRotors;
+  p.thrust.thrust_max_N = limited ? (1.0 - c.thrust_reserve_fraction) * 4.0 * r.lift_coeff *
+                                        r.max_speed_rad_s * r.max_speed_rad_s
+                                  : c.unlimited_thrust_to_weight * weight;
+  p.force_disturbance_bound_N = c.force_disturbance_bound_N;
+  p.obstacle_accel_bound_m_s2 = c.obstacle_accel_bound_m_s2;
+  p.standoff_m = c.standoff_m;
+  p.barrier_rate_1_s = c.barrier_rate_1_s;
+  p.braking_fraction = c.braking_fraction;
+  p.tangential_bias_m_s2 = c.tangential_bias_m_s2;
+  p.velocity_sigmas = c.velocity_sigmas;
+  return p;
+}
+
+PredictorParams make_predictor_params(const Scenario& s) {
+  PredictorParams p;
+  p.mass_kg = s.vehicle.mass_kg;
+  p.gravity_m_s2 = s.vehicle.gravity_m_s2;
+  p.linear_drag_kg_s = s.vehicle.linear_drag_kg_s;
+  p.attitude_lag_s = s.position_options.safety_filter.attitude_lag_s;
+  p.step_s = 1.0 / s.rates.plant_hz;
   return p;
 }
 

@@ -7,6 +7,8 @@
 #include "control/amfc_attitude.hpp"
 #include "control/attitude_extraction.hpp"
 #include "control/blf_position.hpp"
+#include "control/safety_filter.hpp"
+#include "control/state_predictor.hpp"
 #include "scenario/scenario.hpp"
 
 namespace blf {
@@ -14,6 +16,10 @@ namespace blf {
 BlfParams make_blf_params(const Scenario& s);
 ExtractionParams make_extraction_params(const Scenario& s);
 AmfcParams make_amfc_params(const Scenario& s);
+// The safety filter's model of the vehicle: thrust floor and tilt of fix 1 (a floor of 0 and
+// 85 deg when fix 1 is off), rotor limit less the torque reserve (docs/safety_filter.md).
+SafetyFilterParams make_safety_filter_params(const Scenario& s);
+PredictorParams make_predictor_params(const Scenario& s);
 // The plant's disturbance, with fix 2 (torque scale) applied.
 Disturbance make_disturbance(const Scenario& s);
 // What the mixer knows of the vehicle: rotor geometry, not the inertia.

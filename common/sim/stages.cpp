@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "control/chance_radius.hpp"
+#include "model/rotation.hpp"
 
 namespace blf {
 
@@ -89,7 +90,12 @@ PositionStage::PositionStage(const Scenario& s)
       waypoints_(s.goal.waypoints_m, s.goal.waypoint_tolerance_m),
       yaw_rad_(s.goal.yaw_rad),
       inputs_(s.obstacles.size()),
-      radii_(s.obstacles.size()) {}
+      radii_(s.obstacles.size()) {
+  if (s.position_options.safety_filter.enabled) {
+    filter_.emplace(make_safety_filter_params(s));
+    predictor_ = make_predictor_params(s);
+  }
+}
 
 void PositionStage::set_goal(std::vector<Vec3> waypoints_m, double tolerance_m, double yaw_rad) {
   waypoints_ = WaypointSequence(std::move(waypoints_m), tolerance_m);
@@ -100,8 +106,16 @@ const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x_in, d
                                               const std::vector<TrackEstimate>& tracks,
                                               const Mat3& vehicle_cov) {
   QuadState x = x_in;
-  if (s_.position_options.latency_compensation) {
-    x.position_m += x.velocity_m_s * (t - state_time_s);  // constant velocity over the age
+  const double state_age = t - state_time_s;
+  if (filter_ && s_.position_options.safety_filter.predict_state) {
+    // Over the measured age with the commands actually sent (docs/safety_filter.md).
+    const TranslationalState pr =
+        predict_translation(predictor_, {x.position_m, x.velocity_m_s},
+                            rotation_from_euler(x.euler_rad).col(2), state_time_s, t, sent_);
+    x.position_m = pr.position_m;
+    x.velocity_m_s = pr.velocity_m_s;
+  } else if (s_.position_options.latency_compensation) {
+    x.position_m += x.velocity_m_s * state_age;  // constant velocity over the age
   }
   const FailsafeConfig& fs = s_.failsafe;
   const double q = s_.perception.accel_noise_m_s2;
@@ -146,8 +160,49 @@ const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x_in, d
     if (t > 0.1) blf_.warm_start(x.velocity_m_s);
   }
   const BlfTerms& terms = blf_.update(t - *t0_, dt_, x.position_m, x.velocity_m_s, x_d, inputs_);
-  setpoint_ = extract_attitude(extraction_, terms.u_N, yaw_rad_);
+  command_N_ = terms.u_N;
+  if (filter_) apply_filter(t, state_age, x, tracks);
+  setpoint_ = extract_attitude(extraction_, command_N_, yaw_rad_);
   return setpoint_;
+}
+
+void PositionStage::apply_filter(double t, double age, const QuadState& x,
+                                 const std::vector<TrackEstimate>& tracks) {
+  const SafetyFilterConfig& c = s_.position_options.safety_filter;
+  filter_obstacles_.resize(inputs_.size());
+  for (std::size_t i = 0; i < inputs_.size(); ++i) {
+    FilterObstacle& o = filter_obstacles_[i];
+    o.position_m = inputs_[i].position_m;
+    o.velocity_m_s = inputs_[i].velocity_m_s;
+    o.velocity_cov_m2_s2 = tracks[i].velocity_cov_m2_s2;
+    o.radius_m = inputs_[i].radius_m;
+    o.radius_rate_m_s = inputs_[i].radius_rate_m_s;
+    o.exiting = blf_.started_inside(i);  // eq. (11), latched at the first update
+    o.time_s = t - *t0_;
+    o.exit_time_s = inputs_[i].exit_time_s;
+  }
+  // The time before this command acts: the attitude loop's lag and one position period, plus
+  // the state's age when it is not predicted away.
+  const double tau = c.attitude_lag_s + dt_ + (c.predict_state ? 0.0 : std::max(age, 0.0));
+  filter_result_ =
+      filter_->filter(command_N_, x.position_m, x.velocity_m_s, filter_obstacles_, tau);
+  command_N_ = filter_result_.u_N;
+  SafetyFilterStats& st = filter_stats_;
+  ++st.steps;
+  st.max_state_age_s = std::max(st.max_state_age_s, age);
+  st.min_barrier_m_s = std::min(st.min_barrier_m_s, filter_result_.min_barrier_m_s);
+  if (filter_result_.constrained) {
+    ++st.active_steps;
+    if (!st.first_active_s) st.first_active_s = t;
+    st.max_change_N = std::max(st.max_change_N, filter_result_.change_N);
+  }
+  if (filter_result_.fallback) {
+    ++st.fallback_steps;
+    st.last_fallback_s = t;
+  }
+  // What the vehicle will make of it, for the predictor; a second of history is plenty.
+  sent_.push_back({t, realised_thrust(filter_->params().thrust, command_N_)});
+  if (sent_.size() > 2 && sent_[1].t_s < t - 1.0) sent_.erase(sent_.begin());
 }
 
 AttitudeStage::AttitudeStage(const Scenario& s)

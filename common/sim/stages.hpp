@@ -80,6 +80,17 @@ class PerceptionStage {
 // velocities, stamped t = 0, with their configured covariance.
 std::vector<TrackEstimate> prior_tracks(const Scenario& s);
 
+// What the safety filter did over a run (docs/safety_filter.md).
+struct SafetyFilterStats {
+  long steps = 0;           // position updates with the filter on
+  long active_steps = 0;    // updates where an obstacle constraint changed the command
+  long fallback_steps = 0;  // updates with no feasible command: maximum braking
+  double max_change_N = 0.0;
+  double min_barrier_m_s = 1e300;
+  double max_state_age_s = 0.0;  // the age of the VehicleState it acted on
+  std::optional<double> first_active_s, last_fallback_s;
+};
+
 class PositionStage {
  public:
   explicit PositionStage(const Scenario& s);
@@ -97,11 +108,26 @@ class PositionStage {
   double fq_hat() const { return blf_.fq_hat(); }
   const std::vector<double>& radii() const { return radii_; }
   const AttitudeSetpoint& setpoint() const { return setpoint_; }
+  bool filter_enabled() const { return filter_.has_value(); }
+  const SafetyFilterStats& filter_stats() const { return filter_stats_; }
+  // The last update's filter outcome and the command it produced (the BLF's when off).
+  const SafetyFilterResult& filter_result() const { return filter_result_; }
+  const Vec3& command_N() const { return command_N_; }
 
  private:
+  void apply_filter(double t, double state_age_s, const QuadState& x,
+                    const std::vector<TrackEstimate>& tracks);
+
   const Scenario& s_;
   double dt_;
   BlfPositionController blf_;
+  std::optional<SafetyFilter> filter_;
+  PredictorParams predictor_;
+  std::vector<CommandSample> sent_;  // the commands sent, for the predictor
+  std::vector<FilterObstacle> filter_obstacles_;
+  SafetyFilterResult filter_result_;
+  SafetyFilterStats filter_stats_;
+  Vec3 command_N_ = Vec3::Zero();
   ExtractionParams extraction_;
   WaypointSequence waypoints_;
   double yaw_rad_;
