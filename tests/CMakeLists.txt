@@ -9,6 +9,8 @@ add_executable(unit_tests
   unit/mcap_test.cpp
   unit/fault_test.cpp
   unit/blf_rec_test.cpp
+  unit/control/thrust_set_test.cpp unit/control/halfspace_projection_test.cpp
+  unit/control/safety_filter_test.cpp unit/control/state_predictor_test.cpp
 )
 target_link_libraries(unit_tests PRIVATE blf_sim blf_scenario blf_mcap blf_rec_commands
                                          GTest::gtest_main blf_warnings)

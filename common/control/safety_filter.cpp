@@ -51,7 +51,8 @@ BarrierRow barrier_row(const SafetyFilterParams& prm, const Vec3& p, const Vec3&
   // centripetal gain of a passing approach and the worst f_d and obstacle acceleration.
   const double worst = prm.force_disturbance_bound_N / M + prm.obstacle_accel_bound_m_s2;
   const double base = g * n.z() + prm.linear_drag_kg_s * n.dot(v) / M + worst - vt2 / d;
-  const double capacity = support(prm.thrust, n).value_N / M - g * n.z() - worst;
+  const SupportPoint best = support(prm.thrust, n);
+  const double capacity = best.value_N / M - g * n.z() - worst;
   row.braking_m_s2 = std::max(prm.braking_fraction * capacity, kMinBraking_m_s2);
   row.constraint.a = n;
 
@@ -74,18 +75,25 @@ BarrierRow barrier_row(const SafetyFilterParams& prm, const Vec3& p, const Vec3&
   }
   const double a = row.braking_m_s2;
   const double s = d - o.radius_m - prm.standoff_m;
-  double f = 0.0, df = 0.0;
+  double f = 0.0, df = 0.0, f_turn = 0.0;
   if (s >= 0.0) {
     const double q = std::sqrt(a * a * tau * tau + 2.0 * a * s);
     f = q - a * tau;
     df = a / q;
+    // The capacity changes as the normal turns: d(capacity)/dt = (u*/M - g e_z).n_dot with u*
+    // the support point (its gradient) and n_dot = v_t / d.
+    if (prm.braking_fraction * capacity > kMinBraking_m_s2) {
+      const Vec3 n_dot = row.tangential_velocity_m_s / d;
+      const double a_dot = prm.braking_fraction * (best.u_N / M - g * Vec3::UnitZ()).dot(n_dot);
+      f_turn = ((a * tau * tau + s) / q - tau) * a_dot;
+    }
   } else {  // inside the standoff: the C^1 continuation, an outward speed of |s| / tau
     f = s / tau;
     df = 1.0 / tau;
   }
   row.h_m_s = ddot + f;
-  // hdot = d_ddot + f'(s) ddot >= -gamma h
-  row.constraint.b = M * (-prm.barrier_rate_1_s * row.h_m_s - df * ddot + base);
+  // hdot = d_ddot + f'(s) ddot + (df/da) a_dot >= -gamma h
+  row.constraint.b = M * (-prm.barrier_rate_1_s * row.h_m_s - df * ddot - f_turn + base);
   return row;
 }
 
