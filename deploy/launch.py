@@ -356,6 +356,8 @@ class Launcher:
                 for topic, counters in stats.get("faults", {}).items():
                     merged["faults"][f"{topic}>{name}"] = counters
                 merged["failsafe_activations"] += stats.get("failsafe", {}).get("activations", 0)
+                if "safety_filter" in stats:  # docs/safety_filter.md: at the top, as in-process
+                    merged["safety_filter"] = stats["safety_filter"]
         (self.out / "metrics.json").write_text(json.dumps(merged, indent=2) + "\n")
 
 

@@ -36,7 +36,8 @@ target_link_libraries(scenario_tests PRIVATE blf_sim GTest::gtest_main blf_warni
 target_compile_definitions(scenario_tests PRIVATE
   BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
 gtest_discover_tests(scenario_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS scenario)
-target_sources(scenario_tests PRIVATE scenario/modes_test.cpp scenario/faults_test.cpp)
+target_sources(scenario_tests PRIVATE scenario/modes_test.cpp scenario/faults_test.cpp
+                                      scenario/safety_filter_test.cpp)
 
 # Integration tests: the executables, run as a user runs them.
 add_executable(integration_tests integration/inprocess_runner_test.cpp

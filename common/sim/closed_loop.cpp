@@ -12,7 +12,9 @@ MetricsAccumulator make_metrics(const Scenario& s) {
     ids.push_back(o.id);
     exit_times.push_back(o.exit_time_s);
   }
-  return MetricsAccumulator(ids, exit_times, s.goal.waypoints_m.back(), s.goal.goal_tolerance_m);
+  const RotorGeometry& r = s.vehicle.rotors;
+  return MetricsAccumulator(ids, exit_times, s.goal.waypoints_m.back(), s.goal.goal_tolerance_m,
+                            r.actuator == ActuatorModel::kRotors ? r.max_speed_rad_s : 0.0);
 }
 
 std::vector<ObstacleTruth> obstacle_truth_for_metrics(const Scenario& s,
@@ -98,7 +100,7 @@ void ClosedLoopSimulation::run(const std::function<void(const StepRecord&)>& on_
       std::vector<Vec3> positions;
       for (const auto& o : truth) positions.push_back(o.position_m);
       on_step({t, &plant_.state(), plant_.rotor_speed(), std::move(positions), &position_.terms(),
-               position_.fq_hat(), &position_.setpoint()});
+               position_.fq_hat(), &position_.setpoint(), &position_});
     }
     if (!ok || last) break;
     plant_.step(t, h);

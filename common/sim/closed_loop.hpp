@@ -20,6 +20,7 @@ struct StepRecord {
   const BlfTerms* position_terms;         // last BLF evaluation
   double fq_hat;
   const AttitudeSetpoint* setpoint;
+  const PositionStage* position;  // its safety filter's outcome, when enabled
 };
 
 // The metrics every run reports, from the truth at each plant step.
@@ -40,6 +41,7 @@ class ClosedLoopSimulation {
   // Injected faults per faulty link, and the failsafe history of each consumer.
   std::vector<LinkReport> fault_report() const { return links_.report(); }
   const FailsafeLog& position_failsafe() const { return position_.failsafe(); }
+  const PositionStage& position_stage() const { return position_; }
   const FailsafeLog& attitude_failsafe() const { return attitude_.failsafe(); }
   const FailsafeLog& mixer_failsafe() const { return mixer_.failsafe(); }
 

@@ -16,8 +16,11 @@ constexpr double kMaxGoalDistanceM = 1e4;
 }  // namespace
 
 MetricsAccumulator::MetricsAccumulator(std::vector<int> ids, std::vector<double> exit_times_s,
-                                       Vec3 goal_m, double tol)
-    : exit_times_(std::move(exit_times_s)), goal_(std::move(goal_m)), goal_tolerance_(tol) {
+                                       Vec3 goal_m, double tol, double rotor_limit_rad_s)
+    : exit_times_(std::move(exit_times_s)),
+      goal_(std::move(goal_m)),
+      goal_tolerance_(tol),
+      rotor_limit_(rotor_limit_rad_s) {
   for (int id : ids) {
     ObstacleMetrics om;
     om.id = id;
@@ -43,6 +46,9 @@ bool MetricsAccumulator::observe(double t, const QuadState& s, const Vec4& rotor
   const double tilt = tilt_angle(s.euler_rad);
   m_.max_tilt_rad = std::max(m_.max_tilt_rad, tilt);
   m_.max_rotor_speed_rad_s = std::max(m_.max_rotor_speed_rad_s, rotor.cwiseAbs().maxCoeff());
+  if (rotor_limit_ > 0.0 && rotor.cwiseAbs().maxCoeff() >= rotor_limit_ * (1.0 - 1e-9)) {
+    ++m_.rotor_saturation_steps;
+  }
 
   const double err = (s.position_m - goal_).norm();
   m_.final_position_error_m = err;

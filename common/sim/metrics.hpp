@@ -28,6 +28,7 @@ struct RunMetrics {
   std::vector<ObstacleMetrics> obstacles;
   long safety_violations = 0;
   double max_rotor_speed_rad_s = 0.0;
+  long rotor_saturation_steps = 0;  // steps with a rotor at omega_max (limited rotors only)
   double max_tilt_rad = 0.0;
   bool diverged = false;
   std::string diverged_reason;
@@ -43,8 +44,9 @@ struct ObstacleTruth {
 class MetricsAccumulator {
  public:
   // exit_times_s: T_{s,i} of (11), for the barrier gamma_i = eta_i R_i / d_i on the truth.
+  // rotor_limit_rad_s: omega_max for the saturation count, 0 = unlimited.
   MetricsAccumulator(std::vector<int> obstacle_ids, std::vector<double> exit_times_s, Vec3 goal_m,
-                     double goal_tolerance_m);
+                     double goal_tolerance_m, double rotor_limit_rad_s = 0.0);
 
   // Call once per plant step with the state at time t and the rotor speeds applied from t.
   // Returns false once the run has diverged in a way that makes further steps meaningless
@@ -62,6 +64,7 @@ class MetricsAccumulator {
   std::vector<double> exit_times_;
   Vec3 goal_;
   double goal_tolerance_;
+  double rotor_limit_;
   bool first_ = true;
 };
 

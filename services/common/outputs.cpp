@@ -7,7 +7,9 @@ namespace blf {
 
 TrajectoryCsv::TrajectoryCsv(const std::filesystem::path& file, const Scenario& s,
                              bool controller_columns)
-    : out_(file), controller_columns_(controller_columns) {
+    : out_(file),
+      controller_columns_(controller_columns),
+      filter_columns_(controller_columns && s.position_options.safety_filter.enabled) {
   if (!out_) throw std::runtime_error("cannot write " + file.string());
   out_.precision(17);
   out_ << "t_s,px_m,py_m,pz_m,vx_m_s,vy_m_s,vz_m_s,roll_rad,pitch_rad,yaw_rad,"
@@ -19,6 +21,10 @@ TrajectoryCsv::TrajectoryCsv(const std::filesystem::path& file, const Scenario& 
   if (controller_columns_) {
     out_ << ",e1x_m,e1y_m,e1z_m,fq_hat,thrust_sp_N,roll_sp_rad,pitch_sp_rad";
     for (const auto& o : s.obstacles) out_ << ",gamma" << o.id;
+  }
+  if (filter_columns_) {
+    out_ << ",u_blf_x_N,u_blf_y_N,u_blf_z_N,u_cmd_x_N,u_cmd_y_N,u_cmd_z_N,filter_active,"
+            "filter_fallback,filter_change_N,filter_min_barrier_m_s";
   }
   out_ << '\n';
 }
@@ -38,6 +44,13 @@ void TrajectoryCsv::write(const StepRecord& r) {
     out_ << ',' << r.fq_hat << ',' << r.setpoint->thrust_N << ',' << r.setpoint->euler_rad[0] << ','
          << r.setpoint->euler_rad[1];
     for (double g : r.position_terms->distance_ratio) out_ << ',' << g;
+  }
+  if (filter_columns_) {
+    const SafetyFilterResult& f = r.position->filter_result();
+    v3(r.position_terms->u_N);
+    v3(r.position->command_N());
+    out_ << ',' << (f.constrained ? 1 : 0) << ',' << (f.fallback ? 1 : 0) << ',' << f.change_N
+         << ',' << (f.min_barrier_m_s < 1e300 ? f.min_barrier_m_s : 0.0);
   }
   out_ << '\n';
 }
@@ -74,6 +87,7 @@ nlohmann::json metrics_to_json(const Scenario& s, const RunMetrics& m, double wa
   }
   j["safety_violations"] = m.safety_violations;
   j["max_rotor_speed_rad_s"] = m.max_rotor_speed_rad_s;
+  j["rotor_saturation_steps"] = m.rotor_saturation_steps;
   j["max_tilt_rad"] = m.max_tilt_rad;
   j["diverged"] = m.diverged;
   j["diverged_reason"] = m.diverged_reason;
@@ -131,6 +145,20 @@ void add_fault_reports(nlohmann::json& j, const ClosedLoopSimulation& sim) {
   j["failsafe_activations"] = total;
 }
 
+nlohmann::json safety_filter_to_json(const PositionStage& stage) {
+  if (!stage.filter_enabled()) return {{"enabled", false}};
+  const SafetyFilterStats& s = stage.filter_stats();
+  return {{"enabled", true},
+          {"steps", s.steps},
+          {"active_steps", s.active_steps},
+          {"fallback_steps", s.fallback_steps},
+          {"max_command_change_N", s.max_change_N},
+          {"min_barrier_m_s", s.steps > 0 ? nlohmann::json(s.min_barrier_m_s) : nullptr},
+          {"max_state_age_s", s.max_state_age_s},
+          {"first_active_s", opt(s.first_active_s)},
+          {"last_fallback_s", opt(s.last_fallback_s)}};
+}
+
 void print_summary(const RunMetrics& m, double wall_s) {
   std::printf("simulated %.3f s in %.3f s wall (%.0fx real time), %ld plant steps\n", m.duration_s,
               wall_s, wall_s > 0 ? m.duration_s / wall_s : 0.0, m.sim_steps);
@@ -146,7 +174,8 @@ void print_summary(const RunMetrics& m, double wall_s) {
                 o.exit_time_s ? std::to_string(*o.exit_time_s).substr(0, 6).c_str() : "-",
                 o.violation_steps);
   }
-  std::printf("max rotor speed = %.1f rad/s, max tilt = %.2f deg\n", m.max_rotor_speed_rad_s,
+  std::printf("max rotor speed = %.1f rad/s (%ld steps at the limit), max tilt = %.2f deg\n",
+              m.max_rotor_speed_rad_s, m.rotor_saturation_steps,
               m.max_tilt_rad * 180.0 / 3.14159265358979);
   if (m.diverged)
     std::printf("DIVERGED at t = %.4f s: %s\n", *m.diverged_time_s, m.diverged_reason.c_str());

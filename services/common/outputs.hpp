@@ -10,7 +10,8 @@
 namespace blf {
 
 // One row per (decimated) plant step, full precision (17 significant digits) so that runs can be
-// compared bit for bit. The controller columns are written when the record carries them.
+// compared bit for bit. The controller columns are written when the record carries them, and the
+// safety filter's only when it is enabled (so the paper mode's file is unchanged).
 class TrajectoryCsv {
  public:
   TrajectoryCsv(const std::filesystem::path& file, const Scenario& s, bool controller_columns);
@@ -19,6 +20,7 @@ class TrajectoryCsv {
  private:
   std::ofstream out_;
   bool controller_columns_;
+  bool filter_columns_;  // the safety filter's command, when it is enabled
 };
 
 // metrics.json; `mode` is "inprocess", "lockstep" or "realtime".
@@ -31,6 +33,8 @@ nlohmann::json fault_counters_to_json(const fault::FaultCounters& c);
 nlohmann::json failsafe_to_json(const FailsafeLog& log);
 // The in-process run's "faults" and "failsafe" blocks.
 void add_fault_reports(nlohmann::json& j, const ClosedLoopSimulation& sim);
+// The safety filter's counters (docs/safety_filter.md); {"enabled": false} when it is off.
+nlohmann::json safety_filter_to_json(const PositionStage& stage);
 
 // The human summary printed at the end of a run.
 void print_summary(const RunMetrics& m, double wall_time_s);

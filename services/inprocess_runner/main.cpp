@@ -74,6 +74,12 @@ int main(int argc, char** argv) {
     const blf::RunMetrics& m = sim.metrics();
     nlohmann::json j = metrics_to_json(scenario, m, wall, "inprocess");
     add_fault_reports(j, sim);
+    j["safety_filter"] = blf::safety_filter_to_json(sim.position_stage());
+    if (sim.position_stage().filter_enabled()) {
+      const blf::SafetyFilterStats& f = sim.position_stage().filter_stats();
+      std::printf("safety filter: active %ld of %ld steps, fallback %ld, largest change %.2f N\n",
+                  f.active_steps, f.steps, f.fallback_steps, f.max_change_N);
+    }
     std::ofstream(out / "metrics.json") << j.dump(2) << '\n';
     blf::print_summary(m, wall);
     return m.diverged ? 1 : 0;

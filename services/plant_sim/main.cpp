@@ -175,7 +175,7 @@ int main(int argc, char** argv) {
       if (k % sc.output.trajectory_decimation == 0) {
         std::vector<Vec3> positions;
         for (const auto& o : truth) positions.push_back(o.position_m);
-        csv.write({t, &x, plant.rotor_speed(), positions, nullptr, 0.0, nullptr});
+        csv.write({t, &x, plant.rotor_speed(), positions, nullptr, 0.0, nullptr, nullptr});
       }
       if (runtime::monotonic_ns() - last_progress > 1'000'000'000) {
         last_progress = runtime::monotonic_ns();

@@ -150,6 +150,14 @@ int main(int argc, char** argv) {
       }
       dg.attractive_saturated = terms.attractive_saturated;
       dg.thrust_floor_active = out.u3_floor_active || out.tilt_limit_active;
+      if (stage.filter_enabled()) {
+        const SafetyFilterResult& f = stage.filter_result();
+        dg.filtered_force_N = svc::arr3(stage.command_N());
+        dg.filter_change_N = f.change_N;
+        dg.filter_min_barrier_m_s = f.min_barrier_m_s < 1e300 ? f.min_barrier_m_s : 0.0;
+        dg.filter_active = f.constrained;
+        dg.filter_fallback = f.fallback;
+      }
       diag_out->write(dg);
       ++seq;
     };
@@ -203,7 +211,8 @@ int main(int argc, char** argv) {
     if (s.lockstep()) s.linger();
     nlohmann::json j = {{"published", seq},
                         {"loop", stats.to_json()},
-                        {"failsafe", failsafe_to_json(stage.failsafe())}};
+                        {"failsafe", failsafe_to_json(stage.failsafe())},
+                        {"safety_filter", safety_filter_to_json(stage)}};
     state_link.report(j);
     track_link.report(j);
     return j;

@@ -53,7 +53,8 @@ TEST(SafetyFilter, BarrierDerivativeMatchesFiniteDifferences) {
     const Vec3 a = accel(p, u, c.v);
     FilterObstacle o2 = o;
     o2.position_m = c.po + c.vo * dt;
-    const BarrierRow next = barrier_row(p, c.p + c.v * dt + 0.5 * a * dt * dt, c.v + a * dt, o2, tau);
+    const BarrierRow next =
+        barrier_row(p, c.p + c.v * dt + 0.5 * a * dt * dt, c.v + a * dt, o2, tau);
     const double hdot = (next.h_m_s - row.h_m_s) / dt;
     EXPECT_NEAR(hdot, -p.barrier_rate_1_s * row.h_m_s, 1e-4 * (1.0 + std::abs(hdot)))
         << c.po.transpose();
@@ -90,8 +91,9 @@ TEST(SafetyFilter, LeavesAFreeCommandUnchanged) {
   EXPECT_EQ(f.filter(u, Vec3::Zero(), Vec3::Zero(), {}, 0.08).u_N, u);
 }
 
-// Closing at 3 m/s on a sphere 0.7 m beyond the standoff: the command must brake, and nothing nearer to the
-// realised BLF command satisfies the constraint (the bias is off to compare with the solver).
+// Closing at 3 m/s on a sphere 0.7 m beyond the standoff: the command must brake, and nothing
+// nearer to the realised BLF command satisfies the constraint (the bias is off to compare with the
+// solver).
 TEST(SafetyFilter, ConstrainedCommandIsTheNearestAdmissible) {
   SafetyFilterParams p = params();
   p.tangential_bias_m_s2 = 0.0;
@@ -120,8 +122,8 @@ TEST(SafetyFilter, BreaksAHeadOnDeadlock) {
   o.position_m = Vec3(1.1, 0, 0);  // at the standoff, at rest
   o.radius_m = 1.0;
   const std::vector<FilterObstacle> obs{o};
-  const SafetyFilterResult r = f.filter(Vec3(5, 0, kMass * kG), Vec3::Zero(), Vec3::Zero(), obs,
-                                        0.08);
+  const SafetyFilterResult r =
+      f.filter(Vec3(5, 0, kMass * kG), Vec3::Zero(), Vec3::Zero(), obs, 0.08);
   ASSERT_TRUE(r.constrained);
   EXPECT_GT(std::hypot(r.u_N.y(), r.u_N.z() - kMass * kG), 0.5 * kMass * 1.0);
 }
@@ -137,8 +139,8 @@ TEST(SafetyFilter, FallsBackToMaximumBrakingWhenInfeasible) {
   right.velocity_m_s = Vec3(-6, 0, 0);
   left.radius_m = right.radius_m = 1.0;
   const std::vector<FilterObstacle> obs{left, right};
-  const SafetyFilterResult r = f.filter(Vec3(0, 0, kMass * kG), Vec3::Zero(), Vec3::Zero(), obs,
-                                        0.08);
+  const SafetyFilterResult r =
+      f.filter(Vec3(0, 0, kMass * kG), Vec3::Zero(), Vec3::Zero(), obs, 0.08);
   EXPECT_TRUE(r.fallback);
   EXPECT_TRUE(contains(params().thrust, r.u_N, 1e-9));
   EXPECT_LT(r.u_N.x(), -10.0);  // away from the nearer sphere, on the right

@@ -27,8 +27,8 @@ TEST(ThrustSet, BrakingCapacityDependsOnDirection) {
   struct Row {
     double omega, up, side, down;
   };
-  for (const Row& r : {Row{990, 9.3, 16.5, 7.35}, Row{1213, 19.1, 25.0, 7.35},
-                       Row{1401, 28.9, 33.5, 7.35}}) {
+  for (const Row& r :
+       {Row{990, 9.3, 16.5, 7.35}, Row{1213, 19.1, 25.0, 7.35}, Row{1401, 28.9, 33.5, 7.35}}) {
     const ThrustSet s = vehicle_set(r.omega);
     EXPECT_NEAR(capacity(s, Vec3::UnitZ()), r.up, 0.06) << r.omega;
     EXPECT_NEAR(capacity(s, Vec3::UnitX()), r.side, 0.06) << r.omega;
