@@ -168,7 +168,7 @@ SetProjection project_intersection(const ThrustSet& set, std::span<const HalfSpa
     x = b.u;
     const double gap = (a - x).norm();
     if (gap <= tol && step <= tol) return finish(project(set, x), it);
-    if (it % 25 == 0) {  // a gap that no longer shrinks: the sets do not meet
+    if (it % 10 == 0) {  // a gap that no longer shrinks: the sets do not meet
       if (gap > 1e-3 && gap > 0.98 * gap_before) return finish(a, it);
       gap_before = gap;
     }

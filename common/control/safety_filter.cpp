@@ -24,12 +24,12 @@ Vec3 normal_to(const Vec3& n) {
 
 Vec3 realised_thrust(const ThrustSet& s, const Vec3& u_in) {
   Vec3 u = u_in;
-  u.z() = std::max(u.z(), s.u3_min_N);
+  u.z() = std::max(u.z(), s.u3_min_N());
   const double r = std::hypot(u.x(), u.y());
-  const double r_max = u.z() * std::tan(s.tilt_max_rad);
+  const double r_max = u.z() * s.tan_tilt();
   if (r > r_max && r > 0.0) u.head<2>() *= r_max / r;
   const double f = u.norm();
-  if (f > s.thrust_max_N) u *= s.thrust_max_N / f;
+  if (f > s.thrust_max_N()) u *= s.thrust_max_N() / f;
   return u;
 }
 

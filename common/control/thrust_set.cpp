@@ -34,8 +34,8 @@ struct Section {
 };
 
 Section section(const ThrustSet& s) {
-  const double tilt = effective_tilt_rad(s);
-  return {s.u3_min_N, s.thrust_max_N, std::tan(tilt), std::sin(tilt), std::cos(tilt)};
+  return {s.u3_min_N(), s.thrust_max_N(), s.tan_effective_tilt(), s.sin_effective_tilt(),
+          s.cos_effective_tilt()};
 }
 
 // Horizontal unit direction of u, or x when u is on the axis.
@@ -46,15 +46,20 @@ Vec3 horizontal_direction(const Vec3& u) {
 
 }  // namespace
 
-double effective_tilt_rad(const ThrustSet& s) {
-  const double cap = s.thrust_max_N > s.u3_min_N ? std::acos(s.u3_min_N / s.thrust_max_N) : 0.0;
-  return std::min(s.tilt_max_rad, cap);
+ThrustSet::ThrustSet(double u3_min_N, double tilt_max_rad, double thrust_max_N)
+    : u3_min_(u3_min_N), tilt_max_(tilt_max_rad), thrust_max_(thrust_max_N) {
+  const double cap = thrust_max_N > u3_min_N ? std::acos(u3_min_N / thrust_max_N) : 0.0;
+  tilt_eff_ = std::min(tilt_max_rad, cap);
+  tan_tilt_max_ = std::tan(tilt_max_rad);
+  tan_eff_ = std::tan(tilt_eff_);
+  sin_eff_ = std::sin(tilt_eff_);
+  cos_eff_ = std::cos(tilt_eff_);
 }
 
 bool contains(const ThrustSet& s, const Vec3& u, double tol) {
   const double r = std::hypot(u.x(), u.y());
-  return u.z() >= s.u3_min_N - tol && r <= u.z() * std::tan(effective_tilt_rad(s)) + tol &&
-         u.norm() <= s.thrust_max_N + tol;
+  return u.z() >= s.u3_min_N() - tol && r <= u.z() * s.tan_effective_tilt() + tol &&
+         u.norm() <= s.thrust_max_N() + tol;
 }
 
 Vec3 project(const ThrustSet& s, const Vec3& u) {

@@ -9,14 +9,25 @@
 
 namespace blf {
 
-struct ThrustSet {
-  double u3_min_N = 0.0;         // vertical component floor, >= 0
-  double tilt_max_rad = 1.0472;  // in (0, pi/2)
-  double thrust_max_N = 1e300;   // |u| bound; "unlimited" is a large number
-};
+class ThrustSet {
+ public:
+  ThrustSet() : ThrustSet(0.0, 1.0471975511965976, 1e6) {}
+  // u3_min_N >= 0; tilt in (0, pi/2); thrust_max_N > u3_min_N, finite ("unlimited" is large).
+  ThrustSet(double u3_min_N, double tilt_max_rad, double thrust_max_N);
+  double u3_min_N() const { return u3_min_; }
+  double tilt_max_rad() const { return tilt_max_; }
+  double thrust_max_N() const { return thrust_max_; }
+  // Largest usable tilt: the cone's, or less where the floor meets the ball inside the cone.
+  double effective_tilt_rad() const { return tilt_eff_; }
+  double tan_tilt() const { return tan_tilt_max_; }
+  double tan_effective_tilt() const { return tan_eff_; }
+  double sin_effective_tilt() const { return sin_eff_; }
+  double cos_effective_tilt() const { return cos_eff_; }
 
-// Largest usable tilt: where the cone meets both the floor and the ball (thrust_max_N > u3_min).
-double effective_tilt_rad(const ThrustSet& s);
+ private:
+  double u3_min_, tilt_max_, thrust_max_;
+  double tilt_eff_, tan_tilt_max_, tan_eff_, sin_eff_, cos_eff_;  // computed once
+};
 
 bool contains(const ThrustSet& s, const Vec3& u_N, double tol_N = 1e-9);
 

@@ -43,13 +43,14 @@ SafetyFilterParams make_safety_filter_params(const Scenario& s) {
   p.mass_kg = s.vehicle.mass_kg;
   p.gravity_m_s2 = s.vehicle.gravity_m_s2;
   p.linear_drag_kg_s = s.vehicle.linear_drag_kg_s;
-  p.thrust.u3_min_N = s.fixes.thrust_floor ? s.fixes.u3_min_fraction_of_weight * weight : 0.0;
-  p.thrust.tilt_max_rad =
-      s.fixes.thrust_floor ? s.fixes.tilt_limit_rad : 85.0 * std::numbers::pi / 180.0;
+  const double floor = s.fixes.thrust_floor ? s.fixes.u3_min_fraction_of_weight * weight : 0.0;
+  const double deg = std::numbers::pi / 180.0;
+  const double tilt = s.fixes.thrust_floor ? std::min(s.fixes.tilt_limit_rad, 89.0 * deg) : 85.0 * deg;
   const bool limited = r.max_speed_rad_s > 0.0 && r.actuator == ActuatorModel::kRotors;
-  p.thrust.thrust_max_N = limited ? (1.0 - c.thrust_reserve_fraction) * 4.0 * r.lift_coeff *
-                                        r.max_speed_rad_s * r.max_speed_rad_s
-                                  : c.unlimited_thrust_to_weight * weight;
+  const double thrust_max = limited ? (1.0 - c.thrust_reserve_fraction) * 4.0 * r.lift_coeff *
+                                          r.max_speed_rad_s * r.max_speed_rad_s
+                                    : c.unlimited_thrust_to_weight * weight;
+  p.thrust = ThrustSet(floor, tilt, thrust_max);
   p.force_disturbance_bound_N = c.force_disturbance_bound_N;
   p.obstacle_accel_bound_m_s2 = c.obstacle_accel_bound_m_s2;
   p.standoff_m = c.standoff_m;

@@ -37,7 +37,7 @@ TEST(ThrustSet, BrakingCapacityDependsOnDirection) {
 }
 
 std::vector<Vec3> samples_inside(const ThrustSet& s, int n, std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> u(-s.thrust_max_N, s.thrust_max_N);
+  std::uniform_real_distribution<double> u(-s.thrust_max_N(), s.thrust_max_N());
   std::vector<Vec3> out;
   while (static_cast<int>(out.size()) < n) {
     const Vec3 p(u(rng), u(rng), std::abs(u(rng)));
@@ -92,7 +92,7 @@ TEST(ThrustSet, SupportIsTheMaximumOverTheSet) {
 // shrinks to where floor and ball meet.
 TEST(ThrustSet, TiltShrinksWhenTheRotorLimitIsLow) {
   const ThrustSet s{10.0, 80.0 * M_PI / 180.0, 20.0};
-  EXPECT_NEAR(effective_tilt_rad(s), std::acos(0.5), 1e-12);
+  EXPECT_NEAR(s.effective_tilt_rad(), std::acos(0.5), 1e-12);
   const Vec3 p = project(s, Vec3(100, 0, 0));
   EXPECT_NEAR(p.norm(), 20.0, 1e-9);
   EXPECT_NEAR(p.z(), 10.0, 1e-9);
