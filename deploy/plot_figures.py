@@ -10,6 +10,8 @@ Reads RUN_DIR/trajectory.csv; writes into --out-dir (default RUN_DIR) and prints
   rotor_speeds.png   the four rotor speeds
   states.png         (a) attitude (b) position error e1 (c) velocity error (d) f_q_hat
   velocity.png       velocity components and norm
+  safety_filter.png  when the safety filter is on (docs/safety_filter.md): how much and when it
+                     changed the command, its smallest barrier value, BLF against filtered force
 R_i, T_s,i (default 0.5 s), goal and vehicle come from --scenario (YAML), else the radii from
 RUN_DIR/metrics.json and the goal from p - e1. The in-process runner's controller columns
 (e1x_m.., fq_hat) are optional; --diagnostics (ControllerDiagnostics export: sim_time_s,
@@ -406,6 +408,50 @@ def fig_velocity(t, traj, metrics, title, out_dir):
                else "no vx_m_s/vy_m_s/vz_m_s columns in trajectory.csv", out_dir, detail=detail)
 
 
+def fig_safety_filter(traj, diag, metrics, title, out_dir):
+    """When and how much the safety filter changed the BLF command; from trajectory.csv's filter
+    columns (in-process), else the ControllerDiagnostics export. Drawn only when the run has it."""
+    src = traj if "filter_change_N" in traj else diag if "filter_change_N" in diag else None
+    if src is None:
+        return
+    t = src["t_s"] if src is traj else src["sim_time_s"]
+    change, active = src["filter_change_N"], src.get("filter_active")
+    fallback = src.get("filter_fallback")
+    fig, ax = plt.subplots(3, 1, figsize=(10, 10), sharex=True)
+    ax[0].plot(t, change, color=colour(0), lw=1, label=r"$\|u_{filtered} - u_{BLF}\|$")
+    if active is not None and np.any(active > 0):
+        ax[0].fill_between(t, 0, np.nanmax(change) * 1.05, where=active > 0, color="orange",
+                           alpha=0.25, step="mid", label="a constraint binds")
+    if fallback is not None and np.any(fallback > 0):
+        ax[0].plot(t[fallback > 0], change[fallback > 0], "rx", ms=4, label="fallback (braking)")
+    sf = metrics.get("safety_filter") or {}
+    head = (f"active {sf.get('active_steps')} of {sf.get('steps')} position steps, "
+            f"fallback {sf.get('fallback_steps')}, largest change "
+            f"{sf.get('max_command_change_N', float('nan')):.2f} N") if sf.get("enabled") else ""
+    style(ax[0], "command change [N]", f"(a) the change of the command. {head}")
+    hmin = src.get("filter_min_barrier_m_s")
+    if hmin is not None:
+        ax[1].plot(t, hmin, color=colour(1), lw=1, label=r"$\min_i h_i$")
+        ax[1].axhline(0.0, color="k", lw=0.8, ls="--")
+        lim = spike_limits(hmin)
+        ax[1].set_ylim(*(lim or (min(-0.5, np.nanmin(hmin)), min(np.nanmax(hmin), 20.0))))
+    style(ax[1], "barrier [m/s]", "(b) smallest braking-distance barrier (>= 0: a braking "
+          "manoeuvre exists)", legend=hmin is not None)
+    blf = stack(src, [f"u_blf_{c}_N" for c in XYZ])
+    cmd = stack(src, [f"u_cmd_{c}_N" for c in XYZ])
+    if blf is not None and cmd is not None:
+        for k, c in enumerate(XYZ):
+            ax[2].plot(t, blf[:, k], color=colour(k), lw=0.8, ls=":", label=f"$u_{c}$ BLF (12a)")
+            ax[2].plot(t, cmd[:, k], color=colour(k), lw=1.1, label=f"$u_{c}$ filtered")
+        lim = spike_limits(np.r_[blf.ravel(), cmd.ravel()])
+        if lim:
+            ax[2].set_ylim(*lim)
+    style(ax[2], "force [N], world", "(c) BLF command against the filtered one" if blf is not None
+          else "(c) no u_blf/u_cmd columns (in-process trajectory.csv has them)",
+          legend=blf is not None, ncol=3)
+    finish(fig, out_dir, "safety_filter.png", f"{title}: safety filter")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run_dir", help="run folder with trajectory.csv (and metrics.json)")
@@ -429,6 +475,7 @@ def main():
     fig_states(t, traj, diag, goal, scen, title, out_dir)
     fig_rotors(t, traj, scen, metrics, title, out_dir)
     fig_velocity(t, traj, metrics, title, out_dir)
+    fig_safety_filter(traj, diag, metrics, title, out_dir)
 
 
 if __name__ == "__main__":

@@ -104,6 +104,9 @@ set(BLF_PY_TESTS
   LockstepS2.test_fastdds LockstepS2.test_cyclonedds LockstepS2.test_mixed
   LockstepS3.test_fastdds LockstepS3.test_cyclonedds LockstepS3.test_mixed
   LockstepS3.test_exit_before_preassigned_time
+  LockstepSafetyFilter.test_fastdds LockstepSafetyFilter.test_cyclonedds
+  LockstepSafetyFilter.test_mixed
+  RealTimeSafetyFilter.test_fastdds RealTimeSafetyFilter.test_cyclonedds
   RealTime.test_s1_rates_and_latency
   LauncherFailures.test_crash_mid_run_names_service_and_leaves_nothing
   LauncherFailures.test_missing_service_times_out_naming_it

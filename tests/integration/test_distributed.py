@@ -115,6 +115,48 @@ class LockstepS3(LockstepScenario, unittest.TestCase):
         self.assertLess(o3["exit_time_s"], 0.5)
 
 
+class LockstepSafetyFilter(LockstepScenario, unittest.TestCase):
+    """S3 at thrust-to-weight 3 with the safety filter (docs/safety_filter.md): the start inside a
+    sphere, rotor saturation and the filter's constraints, bitwise across vendors."""
+    scenario, domain = "s3_safety_filter.yaml", DOMAIN_BASE + 10
+
+    def test_mixed(self):
+        m = self.fly("mixed")
+        ref = json.loads((self.ref.parent / "metrics.json").read_text())
+        self.assertTrue(m["safety_filter"]["enabled"])
+        self.assertGreater(m["safety_filter"]["active_steps"], 0)
+        self.assertEqual(m["safety_filter"]["fallback_steps"], 0)
+        for key in ("steps", "active_steps", "fallback_steps", "max_command_change_N"):
+            self.assertEqual(m["safety_filter"][key], ref["safety_filter"][key], key)
+        self.assertEqual(m["rotor_saturation_steps"], ref["rotor_saturation_steps"])
+        self.assertLessEqual(m["max_rotor_speed_rad_s"], 1213.0)
+
+
+class RealTimeSafetyFilter(unittest.TestCase):
+    """Real time on the wall clock with the filter, obstacle 4 on the straight line (the paper's
+    S1 at T/W 3): the barrier contact that a scheduling stall once broke without the filter."""
+
+    def fly(self, vendor, domain):
+        with tempfile.TemporaryDirectory(prefix="blf_rtf_") as tmp:
+            out = pathlib.Path(tmp)
+            rc, log = launch(SCENARIOS / "s1_safety_filter.yaml", out, domain,
+                             "--mode", "realtime", "--vendor", vendor, "--set", "duration_s=10")
+            self.assertEqual(rc, 0, log)
+            m = json.loads((out / "metrics.json").read_text())
+            self.assertEqual(m["mode"], "realtime")
+            self.assertFalse(m["diverged"], m["diverged_reason"])
+            self.assertEqual(m["safety_violations"], 0)
+            self.assertGreater(m["safety_filter"]["active_steps"], 0)  # it met obstacle 4
+            self.assertGreater(m["safety_filter"]["max_state_age_s"], 0.0)  # real ages, measured
+            self.assertLessEqual(m["max_rotor_speed_rad_s"], 1213.0)
+
+    def test_fastdds(self):
+        self.fly("fastdds", DOMAIN_BASE + 11)
+
+    def test_cyclonedds(self):
+        self.fly("cyclonedds", DOMAIN_BASE + 12)
+
+
 class RealTime(unittest.TestCase):
     def test_s1_rates_and_latency(self):
         with tempfile.TemporaryDirectory(prefix="blf_rt_") as tmp:
