@@ -43,11 +43,15 @@ void run(benchmark::State& state, const std::vector<FilterObstacle>& obs, const 
     fallback += r.fallback;
     benchmark::DoNotOptimize(r.u_N);
   }
-  state.counters["constrained"] = static_cast<double>(constrained) / static_cast<double>(state.iterations());
-  state.counters["fallback"] = static_cast<double>(fallback) / static_cast<double>(state.iterations());
+  state.counters["constrained"] =
+      static_cast<double>(constrained) / static_cast<double>(state.iterations());
+  state.counters["fallback"] =
+      static_cast<double>(fallback) / static_cast<double>(state.iterations());
 }
 
-void BM_SafetyFilter16Free(benchmark::State& state) { run(state, spheres(0, 1), Vec3(2, 0, 0)); }
+void BM_SafetyFilter16Free(benchmark::State& state) {
+  run(state, spheres(0, 1), Vec3(2, 0, 0));
+}
 BENCHMARK(BM_SafetyFilter16Free);
 
 // A few spheres close by, the vehicle flying at 2 m/s: 1-3 constraints bind.

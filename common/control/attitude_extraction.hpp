@@ -12,8 +12,8 @@ struct ExtractionParams {
 };
 
 struct AttitudeSetpoint {
-  double thrust_N = 0.0;           // f (29)
-  Vec3 euler_rad = Vec3::Zero();   // Phi_d = [phi_d, theta_d, psi_d] (30)
+  double thrust_N = 0.0;          // f (29)
+  Vec3 euler_rad = Vec3::Zero();  // Phi_d = [phi_d, theta_d, psi_d] (30)
   bool u3_floor_active = false;
   bool tilt_limit_active = false;
 };

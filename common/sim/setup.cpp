@@ -45,7 +45,8 @@ SafetyFilterParams make_safety_filter_params(const Scenario& s) {
   p.linear_drag_kg_s = s.vehicle.linear_drag_kg_s;
   const double floor = s.fixes.thrust_floor ? s.fixes.u3_min_fraction_of_weight * weight : 0.0;
   const double deg = std::numbers::pi / 180.0;
-  const double tilt = s.fixes.thrust_floor ? std::min(s.fixes.tilt_limit_rad, 89.0 * deg) : 85.0 * deg;
+  const double tilt =
+      s.fixes.thrust_floor ? std::min(s.fixes.tilt_limit_rad, 89.0 * deg) : 85.0 * deg;
   const bool limited = r.max_speed_rad_s > 0.0 && r.actuator == ActuatorModel::kRotors;
   const double thrust_max = limited ? (1.0 - c.thrust_reserve_fraction) * 4.0 * r.lift_coeff *
                                           r.max_speed_rad_s * r.max_speed_rad_s

@@ -52,6 +52,22 @@ class PlotFigures(unittest.TestCase):
         out = pathlib.Path(self.tmp.name) / "figs"
         self.assert_figures(plot(self.run_dir, "--scenario", SCENARIO, "--out-dir", out), out)
 
+    def test_safety_filter_figure_only_when_the_filter_is_on(self):
+        self.assertFalse((pathlib.Path(self.tmp.name) / "figs" / "safety_filter.png").exists())
+        run = pathlib.Path(self.tmp.name) / "s3_filter"
+        scenario = ROOT / "deploy" / "scenarios" / "s3_safety_filter.yaml"
+        r = subprocess.run([str(BIN / "blf_inprocess"), str(scenario), "--set", "duration_s=3",
+                            "--out", str(run)], capture_output=True, text=True, timeout=120)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        result = plot(run, "--scenario", scenario)
+        self.assert_figures(result, run)
+        path = run / "safety_filter.png"
+        self.assertIn(str(path), result.stdout.split())
+        self.assertGreater(path.stat().st_size, 10_000)
+        # The plain run's figures leave it out.
+        plain = plot(self.run_dir, "--out-dir", pathlib.Path(self.tmp.name) / "plain")
+        self.assertNotIn("safety_filter.png", plain.stdout)
+
     def test_figures_into_the_run_folder_from_metrics_alone(self):
         self.assert_figures(plot(self.run_dir), self.run_dir)
 

@@ -546,5 +546,49 @@ TEST(ScenarioOverrides, ErrorsInOverriddenValuesNameTheCanonicalKey) {
             "obstacles[2].safety_radius_m: must be > 0 (got 0)");
 }
 
+// ---------------------------------------------------------------------------------------------
+// position_control.safety_filter (docs/safety_filter.md)
+
+TEST(ScenarioFiles, SafetyFilterFilesAreThePaperScenariosOnARealVehicle) {
+  const std::filesystem::path dir = BLF_SCENARIO_DIR;
+  for (const auto& [paper, filtered] : {std::pair{kS1, dir / "s1_safety_filter.yaml"},
+                                        std::pair{kS2, dir / "s2_safety_filter.yaml"},
+                                        std::pair{kS3, dir / "s3_safety_filter.yaml"}}) {
+    SCOPED_TRACE(filtered.string());
+    const Scenario p = load_scenario(paper);
+    const Scenario f = load_scenario(filtered);
+    EXPECT_FALSE(p.position_options.safety_filter.enabled);
+    EXPECT_TRUE(f.position_options.safety_filter.enabled);
+    EXPECT_DOUBLE_EQ(f.vehicle.rotors.max_speed_rad_s, 1213.0);  // thrust-to-weight 3
+    // Everything else as the paper's file: the start, the obstacles, the gains, the fixes.
+    expect_vec(f.initial_state.position_m, p.initial_state.position_m);
+    expect_vec(f.initial_state.velocity_m_s, p.initial_state.velocity_m_s);
+    ASSERT_EQ(f.obstacles.size(), p.obstacles.size());
+    for (std::size_t i = 0; i < p.obstacles.size(); ++i) {
+      expect_vec(f.obstacles[i].initial_position_m, p.obstacles[i].initial_position_m);
+      EXPECT_DOUBLE_EQ(f.obstacles[i].bound.radius_m, p.obstacles[i].bound.radius_m);
+      expect_vec(f.obstacles[i].velocity_m_s.value(3.0), p.obstacles[i].velocity_m_s.value(3.0));
+    }
+    EXPECT_DOUBLE_EQ(f.blf.k1, p.blf.k1);
+    EXPECT_DOUBLE_EQ(f.blf.c2, p.blf.c2);
+    EXPECT_EQ(f.fixes.thrust_floor, p.fixes.thrust_floor);
+    EXPECT_DOUBLE_EQ(f.duration_s, p.duration_s);
+  }
+}
+
+TEST(ScenarioErrors, SafetyFilterKeysAreChecked) {
+  EXPECT_EQ(s1_error({"position_control.safety_filter.braking_fraction=1.5"}),
+            "position_control.safety_filter.braking_fraction: must be in (0, 1] (got 1.5)");
+  EXPECT_EQ(s1_error({"position_control.safety_filter.barrier_rate_1_s=0"}),
+            "position_control.safety_filter.barrier_rate_1_s: must be > 0 (got 0)");
+  EXPECT_TRUE(contains(s1_error({"position_control.safety_filter.standof_m=0.2"}), "standof_m"));
+  // Rotors that cannot lift the vehicle with the torque reserve: named, with the numbers.
+  const std::string low = s1_error(
+      {"position_control.safety_filter.enabled=true", "vehicle.rotors.max_speed_rad_s=700"});
+  EXPECT_TRUE(contains(low, "vehicle.rotors.max_speed_rad_s: the safety filter needs")) << low;
+  // The same limit is fine with the filter off (the paper mode does not check it).
+  EXPECT_NO_THROW(load_scenario(kS1, {"vehicle.rotors.max_speed_rad_s=700"}));
+}
+
 }  // namespace
 }  // namespace blf
