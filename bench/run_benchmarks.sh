@@ -3,13 +3,16 @@
 #   (a) lockstep real-time factor of S1 (60 s simulated) on all-Fast DDS, all-Cyclone and mixed
 #       (plant_sim and perception on Cyclone, the rest on Fast DDS), beside the in-process runner;
 #   (b) sense-to-actuate latency (VehicleState published -> its RotorCommand back at the plant)
-#       of a short real-time S1 run per deployment;
+#       of a short real-time S1 run per deployment, flown as a real vehicle flies it: rotors at
+#       thrust-to-weight 3 with the safety filter (deploy/scenarios/s1_safety_filter.yaml,
+#       docs/safety_filter.md), and the barrier checked at every plant step;
 #   (c) one-hop latency of the bus seam (bench/bus_latency.cpp, ping/pong in two processes) per
 #       vendor, beside Cyclone's own ddsperf at the same payload size and rate.
 # Prints a markdown table per part and writes bench/results/benchmarks.json (every raw output is
 # kept in bench/results/runs/).
 #
 # Usage: bench/run_benchmarks.sh [--lockstep-duration S] [--realtime-duration S] [--skip a,b,c]
+#                                [--realtime-scenario FILE]
 # Environment: BLF_BUILD_DIR (default build/), BLF_BENCH_DOMAIN_BASE (default 120; the run uses
 # 17 consecutive DDS domains from there, one per measurement, so leftovers cannot mix).
 #
@@ -23,6 +26,7 @@ base="${BLF_BENCH_DOMAIN_BASE:-120}"
 results="$root/bench/results"
 runs="$results/runs"
 scenario="$root/deploy/scenarios/s1_stationary.yaml"
+realtime_scenario="$root/deploy/scenarios/s1_safety_filter.yaml"
 lockstep_s=60
 realtime_s=10
 skip=""
@@ -32,7 +36,8 @@ while [ $# -gt 0 ]; do
     --lockstep-duration) lockstep_s="$2"; shift 2 ;;
     --realtime-duration) realtime_s="$2"; shift 2 ;;
     --skip) skip="$2"; shift 2 ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    --realtime-scenario) realtime_scenario="$2"; shift 2 ;;
+    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
     *) echo "run_benchmarks: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -122,7 +127,7 @@ launch_run() {  # launch_run MODE NAME DOMAIN DURATION VENDOR-ARGS...
   local mode=$1 name=$2 domain=$3 dur=$4 out="$runs/${1}_$2"
   shift 4
   mkdir -p "$out"
-  "$root/deploy/launch.sh" "$scenario" "$@" --mode "$mode" --out "$out" --domain "$domain" \
+  "$root/deploy/launch.sh" "${run_scenario:-$scenario}" "$@" --mode "$mode" --out "$out" --domain "$domain" \
     --set "duration_s=$dur" --quiet >"$out/launch.log" 2>&1
   local rc=$?
   echo "$rc" >"$out/launch_rc"
@@ -156,7 +161,8 @@ fi
 
 # --- (b) real-time sense-to-actuate latency ---------------------------------------------------------
 if ! skipped b; then
-  part_start b "real-time S1, ${realtime_s} s: sense-to-actuate latency"
+  part_start b "real-time S1, ${realtime_s} s: sense-to-actuate latency ($(basename "$realtime_scenario"))"
+  run_scenario="$realtime_scenario"
   i=3
   for d in "${deployments[@]}"; do
     name=${d%%|*}; args=${d#*|}
@@ -164,9 +170,10 @@ if ! skipped b; then
     # shellcheck disable=SC2086
     launch_run realtime "$name" $((base + i)) "$realtime_s" $args
     rc=$?
-    say "[b]   exit $rc, $(metric "$runs/realtime_$name/metrics.json" '"p50 %.3f ms, p99 %.3f ms, max %.3f ms (%d samples)" % tuple(m["state_to_rotor_command_latency_ms"][k] for k in ("p50","p99","max","count"))')"
+    say "[b]   exit $rc, $(metric "$runs/realtime_$name/metrics.json" '"p50 %.3f ms, p99 %.3f ms, max %.3f ms (%d samples), %d violation steps" % (tuple(m["state_to_rotor_command_latency_ms"][k] for k in ("p50","p99","max","count")) + (m["safety_violations"],))')"
     i=$((i + 1))
   done
+  unset run_scenario
 fi
 
 # --- (c) one-hop latency: our seam vs ddsperf ------------------------------------------------------
@@ -319,8 +326,8 @@ if (runs / "inprocess").exists() or any(runs.glob("lockstep_*")):
 if any(runs.glob("realtime_*")):
     print(f"### (b) Real-time S1 ({os.environ['REALTIME_S']} s): sense-to-actuate latency "
           "(VehicleState published -> its RotorCommand at plant_sim)\n")
-    print("| deployment | p50 [ms] | p99 [ms] | max [ms] | samples | steps on held command | target p99 | verdict | exit |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| deployment | p50 [ms] | p99 [ms] | max [ms] | samples | steps on held command | target p99 | verdict | violation steps | exit |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     part = {}
     for name, label in VENDORS.items():
         m = load(runs / f"realtime_{name}" / "metrics.json")
@@ -328,15 +335,17 @@ if any(runs.glob("realtime_*")):
         lat = (m or {}).get("state_to_rotor_command_latency_ms")
         if not lat or "p99" not in lat:
             part[name] = {"exit_code": rc, "error": "no latency in metrics"}
-            print(f"| {label} | failed | | | | | | | {rc} |")
+            print(f"| {label} | failed | | | | | | | | {rc} |")
             continue
         verdict = "PASS" if lat["p99"] <= 0.5 else "MISS"
         part[name] = dict(lat, steps_on_held_command=m.get("steps_on_held_command"),
                           flown_s=m.get("duration_s"), diverged=m.get("diverged"),
                           diverged_time_s=m.get("diverged_time_s"),
+                          safety_violations=m.get("safety_violations"),
                           target_p99_ms=0.5, verdict=verdict, exit_code=rc)
         print(f"| {label} | {lat['p50']:.3f} | {lat['p99']:.3f} | {lat['max']:.3f} | {lat['count']} | "
-              f"{m.get('steps_on_held_command', '?')} | <= 0.5 | {verdict} | {outcome(m, rc)} |")
+              f"{m.get('steps_on_held_command', '?')} | <= 0.5 | {verdict} | "
+              f"{m.get('safety_violations', '?')} | {outcome(m, rc)} |")
     print()
     out["realtime"] = part
 

@@ -12,11 +12,11 @@ struct AmfcParams {
   double beta1 = 1.0;                      // leakage of G_hat
   double beta2 = 1.0;                      // leakage of v_hat
   double euler_p_gain = 20.0;              // Phi_dot_d = K_p (Phi_d - Phi) [1/s]
-  // NOTES §2 fix 3: false uses Phi_ddot_d = 0. True differentiates Phi_dot_d numerically
+  // docs/fixes.md, fix 3: false uses Phi_ddot_d = 0. True differentiates Phi_dot_d numerically
   // (paper as printed); with the true input gain J^-1 ~ 800 this diverges in ~0.2 s.
   bool euler_accel_feedforward = false;
   Vec3 p0_diag = Vec3::Zero();  // P(0); zero entries start at the Riccati equilibrium
-  // Fix 5 (found here, not in NOTES §2): projection of v_hat onto [-limit, limit]; 0 disables.
+  // docs/fixes.md, fix 5: projection of v_hat onto [-limit, limit]; 0 disables.
   // When the mixer saturates (yaw first), sigma grows and the v_hat law, quadratic in sigma,
   // raises the loop gain until the 1 kHz loop with input gain J^-1 ~ 800 goes unstable.
   double v_hat_limit = 0.0;

@@ -25,7 +25,7 @@ AttitudeSetpoint extract_attitude(const ExtractionParams& p, const Vec3& u_in, d
   const double roll_sin = sp.thrust_N > 0.0 ? (sy * u[0] - cy * u[1]) / sp.thrust_N : 0.0;
   const double pitch_num = cy * u[0] + sy * u[1];
   sp.euler_rad[0] = std::asin(std::clamp(roll_sin, -1.0, 1.0));  // (30a)
-  // (30b) as printed: tan^-1, not atan2, so u_3 < 0 flips theta_d (NOTES §2 failure 1).
+  // (30b) as printed: tan^-1, not atan2, so u_3 < 0 flips theta_d (docs/fixes.md, fix 1).
   sp.euler_rad[1] = (pitch_num == 0.0) ? 0.0 : std::atan(pitch_num / u[2]);
   sp.euler_rad[2] = yaw;
   return sp;

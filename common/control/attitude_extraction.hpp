@@ -5,7 +5,7 @@
 namespace blf {
 
 struct ExtractionParams {
-  // NOTES §2 fix 1: floor on u_3 [N] and tilt limit [rad] applied before (29)-(30).
+  // docs/fixes.md, fix 1: floor on u_3 [N] and tilt limit [rad] applied before (29)-(30).
   // 0 disables each (paper as printed: tan^-1 in (30b) then flips theta_d when u_3 < 0).
   double u3_min_N = 0.0;
   double tilt_limit_rad = 0.0;

@@ -84,7 +84,7 @@ BlfTerms blf_evaluate(const BlfParams& p, const Vec3& x1, const Vec3& x2, const 
       prop2_extra += o.c * o.c * og.gamma1 * og.gamma1 * d2 / 2.0;  // second sum of (27b)
     }
     if (o.radius_rate_m_s != 0.0) {
-      // Remark 10 (with the R_dot factor on both terms, NOTES §2): W_i enters through Gamma_0.
+      // Remark 10 (with the R_dot factor on both terms, docs/fixes.md): W_i enters through Gamma_0.
       const double r = o.radius_m;
       gamma0_term += o.radius_rate_m_s * (o.eta * o.eta * og.sec2 / (r * d2) -
                                           2.0 * og.tan_arg / (std::numbers::pi * r * r * r));

@@ -29,7 +29,7 @@ struct BlfGains {
 struct BlfParams {
   BlfGains gains;
   ObstacleVelocityMode velocity_mode = ObstacleVelocityMode::kKnown;
-  // NOTES §2 fix 4: saturates the attractive part -(k1 + c1/2) e1 of alpha_1 (12b) [m/s];
+  // docs/fixes.md, fix 4: saturates the attractive part -(k1 + c1/2) e1 of alpha_1 (12b) [m/s];
   // 0 disables (paper as printed).
   double attractive_speed_limit_m_s = 0.0;
   double mass_kg = 2.0;            // M (a = 1/M)

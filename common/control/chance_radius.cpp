@@ -34,7 +34,7 @@ double chance_constrained_radius(const Vec3& semi_axes_m, double vehicle_radius_
   const Mat3 sigma_tilde = omega_half * (vehicle_cov + obstacle_cov) * omega_half;  // Prop. 1
   const double lambda_max =
       Eigen::SelfAdjointEigenSolver<Mat3>(sigma_tilde).eigenvalues().maxCoeff();
-  // ||Omega^-0.5|| = largest inflated semi-axis: the unit-consistent radius of NOTES §2.
+  // ||Omega^-0.5|| = largest inflated semi-axis: the unit-consistent radius of docs/fixes.md.
   const double outer = semi_axes_m.maxCoeff() + vehicle_radius_m;
   return outer * (1.0 + std::sqrt(2.0 * std::max(lambda_max, 0.0)) * erfinv(1.0 - 2.0 * delta));
 }

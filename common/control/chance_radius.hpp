@@ -1,5 +1,5 @@
 #pragma once
-// Chance-constrained safety radius of Prop. 1, with the unit correction of NOTES §2:
+// Chance-constrained safety radius of Prop. 1, with the unit correction of docs/fixes.md:
 // R_i = (max semi-axis + R_r) * (1 + sqrt(2 lambda_max(Sigma_tilde)) erf^-1(1 - 2 delta)),
 // Sigma_tilde = Omega^0.5 (Sigma + Sigma_io) Omega^0.5.
 #include "model/types.hpp"

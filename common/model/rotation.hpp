@@ -1,6 +1,6 @@
 #pragma once
 // Euler-angle kinematics of eq. (3). Angles are ordered [phi, theta, psi] = [roll, pitch, yaw]
-// (NOTES §2: the paper's printed Phi = [theta, phi, psi] mixes two orders; R is Rz*Ry*Rx).
+// (docs/fixes.md, corrections: the paper's printed Phi = [theta, phi, psi] mixes two orders; R is Rz*Ry*Rx).
 #include "model/types.hpp"
 
 namespace blf {

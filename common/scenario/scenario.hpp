@@ -58,7 +58,7 @@ struct ChanceConstraintConfig {
   Mat3 vehicle_position_cov_m2 = Mat3::Zero();  // Sigma
 };
 
-// The practical fixes: four from NOTES §2 and a fifth found here (docs/fixes.md). All off = the
+// The practical fixes: five, docs/fixes.md. All off = the
 // paper as printed, with only the sign and unit corrections, which are not optional.
 struct FixesConfig {
   bool thrust_floor = true;  // fix 1

@@ -1,6 +1,6 @@
 #pragma once
 // Safety and performance metrics, evaluated on the true state at every plant step (barrier
-// contacts last ~10 ms, so a decimated log would miss them; NOTES §2).
+// contacts last ~10 ms, so a decimated log would miss them; docs/fixes.md).
 #include <optional>
 #include <string>
 #include <vector>

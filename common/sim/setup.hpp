@@ -1,6 +1,6 @@
 #pragma once
 // Turns a validated Scenario into the parameters of each component, applying the practical fixes
-// (NOTES §2). Every process of the system derives its part through these functions, so the
+// (docs/fixes.md). Every process of the system derives its part through these functions, so the
 // in-process runner and the distributed services agree bit for bit.
 #include <vector>
 

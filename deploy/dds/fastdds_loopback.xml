@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
-  Fast DDS 2.9 profile that keeps all blfnav DDS traffic on this machine (NOTES §3).
+  Fast DDS 2.9 profile that keeps all blfnav DDS traffic on this machine (docs/dds.md).
 
   Use it with:  FASTRTPS_DEFAULT_PROFILES_FILE=<this file>  SKIP_DEFAULT_XML_FILE=1
   (2.9 reads FASTRTPS_..., not FASTDDS_...; SKIP_DEFAULT_XML_FILE=1 stops it also loading a stray
@@ -16,7 +16,7 @@
   <profiles>
     <transport_descriptors>
       <!-- The only transport: UDPv4 bound to loopback. SHM would be allowed, but it is no faster
-           on this VM (NOTES §3), leaves /dev/shm/fastrtps_* behind when a process is killed, and
+           on this VM (docs/dds.md), leaves /dev/shm/fastrtps_* behind when a process is killed, and
            the UDP path is the one Cyclone DDS interoperates on. -->
       <transport_descriptor>
         <transport_id>blf_udp_loopback</transport_id>

@@ -1,6 +1,6 @@
 # Scenario 1 of Habibi et al. 2023, Section 4: four stationary obstacles, the vehicle starts at
 # p(0) = [10, 10, 10] m with v(0) = [-3, 0, 1] m/s and flies to x_d = 0. Paper Figs. 3-7.
-# Every value below is the paper's; only the `fixes` block (NOTES §2, docs/fixes.md) is ours.
+# Every value below is the paper's; only the `fixes` block (docs/fixes.md) is ours.
 # Schema: docs/scenario_schema.md.
 name: s1_stationary
 description: "Paper Scenario 1: stationary obstacles (Figs. 3-7)"
@@ -62,7 +62,7 @@ attitude_control:  # AMFC (33)
   euler_p_gain_1_s: 20.0
   p0_diag: [0, 0, 0]
 
-fixes:  # NOTES §2 (1-4) and docs/fixes.md (5); all enabled: false = the paper as printed
+fixes:  # docs/fixes.md; all enabled: false = the paper as printed
   thrust_floor: {enabled: true, u3_min_fraction_of_weight: 0.2, tilt_limit_deg: 60}
   torque_disturbance_scale: {enabled: true, scale: 1.0e-3}
   zero_euler_accel_feedforward: {enabled: true}

@@ -1,7 +1,6 @@
 # Scenario 2 of Habibi et al. 2023, Section 4: moving obstacles with known velocities; obstacle 4
 # sits on the line from p(0) = [10, 10, 10] m to x_d = 0 (local-minimum risk), v(0) = 0.
-# Paper Figs. 8-12. Every value below is the paper's; only the `fixes` block (NOTES §2,
-# docs/fixes.md) is ours. Schema: docs/scenario_schema.md.
+# Paper Figs. 8-12. Every value below is the paper's; only the `fixes` block (docs/fixes.md) is ours. Schema: docs/scenario_schema.md.
 name: s2_moving
 description: "Paper Scenario 2: moving obstacles (Figs. 8-12)"
 duration_s: 60
@@ -75,7 +74,7 @@ attitude_control:  # AMFC (33)
   euler_p_gain_1_s: 20.0
   p0_diag: [0, 0, 0]
 
-fixes:  # NOTES §2 (1-4) and docs/fixes.md (5); all enabled: false = the paper as printed
+fixes:  # docs/fixes.md; all enabled: false = the paper as printed
   thrust_floor: {enabled: true, u3_min_fraction_of_weight: 0.2, tilt_limit_deg: 60}
   torque_disturbance_scale: {enabled: true, scale: 1.0e-3}
   zero_euler_accel_feedforward: {enabled: true}

@@ -86,7 +86,7 @@ attitude_control:  # AMFC (33)
   euler_p_gain_1_s: 20.0
   p0_diag: [0, 0, 0]
 
-fixes:  # NOTES §2 (1-4) and docs/fixes.md (5); all enabled: false = the paper as printed
+fixes:  # docs/fixes.md; all enabled: false = the paper as printed
   thrust_floor: {enabled: true, u3_min_fraction_of_weight: 0.2, tilt_limit_deg: 60}
   torque_disturbance_scale: {enabled: true, scale: 1.0e-3}
   zero_euler_accel_feedforward: {enabled: true}

@@ -1,7 +1,7 @@
 # Scenario 3 of Habibi et al. 2023, Section 4: moving obstacles, and the vehicle starts inside
 # obstacle 3's safety sphere (d_3(0) = sqrt(3) = 1.7321 m < R_3 = 2 m; the paper reports the exit
 # at T_3* = 0.27 s <= T_s = 0.5 s). Paper Figs. 13-17. Every value below is the paper's; only the
-# `fixes` block (NOTES §2, docs/fixes.md) is ours. Schema: docs/scenario_schema.md.
+# `fixes` block (docs/fixes.md) is ours. Schema: docs/scenario_schema.md.
 name: s3_start_inside
 description: "Paper Scenario 3: moving obstacles, start inside obstacle 3 (Figs. 13-17)"
 duration_s: 60
@@ -77,7 +77,7 @@ attitude_control:  # AMFC (33)
   euler_p_gain_1_s: 20.0
   p0_diag: [0, 0, 0]
 
-fixes:  # NOTES §2 (1-4) and docs/fixes.md (5); all enabled: false = the paper as printed
+fixes:  # docs/fixes.md; all enabled: false = the paper as printed
   thrust_floor: {enabled: true, u3_min_fraction_of_weight: 0.2, tilt_limit_deg: 60}
   torque_disturbance_scale: {enabled: true, scale: 1.0e-3}
   zero_euler_accel_feedforward: {enabled: true}

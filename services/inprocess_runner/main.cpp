@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
   app.add_option("-o,--out", out_dir, "Output folder (created)")->capture_default_str();
   app.add_option("--set", overrides, "Override a scenario key, e.g. --set duration_s=10");
   app.add_flag("--printed", printed,
-               "Fly the paper as printed: all NOTES fixes off, ideal actuator");
+               "Fly the paper as printed: all fixes of docs/fixes.md off, ideal actuator");
   app.add_option("--decimation", decimation, "Write every N-th plant step (default: scenario)")
       ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);

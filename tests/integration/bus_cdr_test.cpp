@@ -51,7 +51,7 @@ namespace bus = blf::bus;
 namespace msg = blf::msg;
 
 constexpr int kDomain = 42;
-constexpr auto kMatchTimeout = 5s;  // cross-vendor late joiners take about 1 s (NOTES §3)
+constexpr auto kMatchTimeout = 5s;  // cross-vendor late joiners take about 1 s (docs/dds.md)
 
 // A key no other process or test uses.
 std::uint32_t unique_id() {

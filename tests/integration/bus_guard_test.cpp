@@ -1,4 +1,4 @@
-// The Fast DDS guard (NOTES §3 "Danger"): a Fast DDS participant must refuse to start unless the
+// The Fast DDS guard (docs/dds.md, "The guard"): a Fast DDS participant must refuse to start unless the
 // loopback profile took effect. The participant factory is a process singleton that loads its
 // XML once, so each case runs bus_guard_probe in a fresh process (posix_spawn) with its own
 // environment, and checks the exit code and the message. Part of bus_tests.

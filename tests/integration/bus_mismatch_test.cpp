@@ -40,7 +40,7 @@ namespace bus = blf::bus;
 namespace msg = blf::msg;
 
 constexpr int kDomain = 42;
-constexpr auto kReportTimeout = 5s;  // cross-vendor late joiners take about 1 s (NOTES §3)
+constexpr auto kReportTimeout = 5s;  // cross-vendor late joiners take about 1 s (docs/dds.md)
 
 class Recorder {
  public:

@@ -1,6 +1,6 @@
 """Packet-level faults, black box: the services split over two network namespaces joined by a veth
 pair, with packets delayed or dropped by nfq_delay (tests/netns/nfq_delay.cpp) on an iptables
-NFQUEUE rule. This kernel has no netem (NOTES §3); NFQUEUE is the packet-level path.
+NFQUEUE rule. This kernel has no netem (docs/dds.md); NFQUEUE is the packet-level path.
 
     ns A (blfa<pid>)  veth bva<pid> 10.231.0.1/24  <---->  10.231.0.2/24 veth bvb<pid>  ns B (blfb<pid>)
 

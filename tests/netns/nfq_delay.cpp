@@ -1,5 +1,5 @@
 // nfq_delay: packet-level latency and loss for the network-namespace tests (docs/faults.md,
-// "Packet-level faults"). This kernel has no netem (NOTES §3), so packets are diverted to
+// "Packet-level faults"). This kernel has no netem (docs/dds.md), so packets are diverted to
 // userspace with an iptables NFQUEUE rule, e.g. in the plant's namespace
 //     iptables -A OUTPUT -o <veth> -p udp -j NFQUEUE --queue-num 231
 // and this tool, bound to that queue in the same namespace, holds each packet for --delay-ms

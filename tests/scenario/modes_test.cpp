@@ -87,8 +87,9 @@ TEST(ChanceConstraint, Prop1RadiiAreUsedAndKept) {
   }
 }
 
-// NOTES §2: with the paper's gains, barrier contacts need many times the hover rotor speed
-// (~700 rad/s). Under a rotor limit of 3x hover, safety is lost; the run must say so.
+// With the paper's gains, barrier contacts need many times the hover rotor speed (~700 rad/s).
+// Under a rotor limit of 3x hover, safety is lost; the run must say so (the safety filter,
+// docs/safety_filter.md, is what keeps it).
 TEST(RotorLimit, SafetyIsLostAndReportedUnderARealisticLimit) {
   const RunMetrics m = fly("s1_stationary.yaml", {"vehicle.rotors.max_speed_rad_s=2100"});
   EXPECT_TRUE(m.diverged);

@@ -50,7 +50,7 @@ TEST(ExtractAttitude, HandValues) {
 }
 
 TEST(ExtractAttitude, PrintedFormulaFlipsPitchWhenU3Negative) {
-  // NOTES §2 failure 1: with u3 < 0, tan^-1 in (30b) (not atan2) returns theta_d of the wrong
+  // docs/fixes.md, fix 1: with u3 < 0, tan^-1 in (30b) (not atan2) returns theta_d of the wrong
   // sign; the resulting thrust points up and its horizontal part is reversed.
   const Vec3 u(3.0, 0.0, -4.0);
   const AttitudeSetpoint sp = extract_attitude({}, u, 0.0);  // no limits: paper as printed

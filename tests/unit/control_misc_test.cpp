@@ -1,5 +1,5 @@
 // Scaling function (5)-(6), Lemma 3, erf^-1 and the chance-constrained radius (Prop. 1 with
-// the NOTES §2 unit correction), and the waypoint sequence of Remark 1.
+// the unit correction of docs/fixes.md), and the waypoint sequence of Remark 1.
 #include <gtest/gtest.h>
 
 #include <cmath>

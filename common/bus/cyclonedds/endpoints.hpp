@@ -45,7 +45,7 @@ inline QosPtr make_qos(const QosProfile& p, bool writer) {
   dds_qset_history(q.get(), DDS_HISTORY_KEEP_LAST, depth);
   if (p.transient_local) {
     dds_qset_durability(q.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
-    // Without this Cyclone keeps 1 sample per instance for late joiners (NOTES §3; checked: a
+    // Without this Cyclone keeps 1 sample per instance for late joiners (docs/dds.md; checked: a
     // depth-5 late joiner got 1 sample without it, the last 5 with it). Keep the history depth.
     if (writer) {
       dds_qset_durability_service(q.get(), 0, DDS_HISTORY_KEEP_LAST, depth, DDS_LENGTH_UNLIMITED,
@@ -62,7 +62,7 @@ inline QosPtr make_qos(const QosProfile& p, bool writer) {
   const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
   dds_qset_data_representation(q.get(), 1, &xcdr1);
   // Deleting a writer unregisters its instances but does not dispose them: dispose does not
-  // carry across vendors (NOTES §3), and no service uses it.
+  // carry across vendors (docs/dds.md), and no service uses it.
   if (writer) dds_qset_writer_data_lifecycle(q.get(), false);
   return q;
 }

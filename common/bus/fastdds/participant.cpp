@@ -91,7 +91,7 @@ class FastParticipant final : public Participant {
 
 std::unique_ptr<Participant> make_fastdds_participant(const ParticipantOptions& options,
                                                       EventHandler on_event) {
-  // The guard (NOTES §3): a missing or misspelled profile would make Fast DDS log an error and
+  // The guard (docs/dds.md): a missing or misspelled profile would make Fast DDS log an error and
   // run on every interface with multicast. Check before anything touches the network.
   const char* file = std::getenv(kProfilesVar);
   if (file == nullptr || *file == '\0')

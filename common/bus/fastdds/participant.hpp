@@ -6,7 +6,7 @@ namespace blf::bus {
 
 // Loads $FASTRTPS_DEFAULT_PROFILES_FILE (required) and refuses to start (BusError) if the loaded
 // participant profile still uses the builtin transports: a missing or misspelled profile would
-// otherwise run on every interface with multicast (NOTES §3).
+// otherwise run on every interface with multicast (docs/dds.md).
 std::unique_ptr<Participant> make_fastdds_participant(const ParticipantOptions& options,
                                                       EventHandler on_event);
 
