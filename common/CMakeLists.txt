@@ -11,7 +11,7 @@ add_library(blf_control
 target_link_libraries(blf_control PUBLIC blf_model PRIVATE blf_warnings)
 
 # Closed-loop composition of the library at the distributed system's loop rates.
-add_library(blf_estimation estimation/cv_kalman.cpp)
+add_library(blf_estimation estimation/cv_kalman.cpp estimation/force_disturbance_observer.cpp)
 target_link_libraries(blf_estimation PUBLIC blf_model PRIVATE blf_warnings)
 
 # The five stages of the system and their in-process composition at the loop rates.

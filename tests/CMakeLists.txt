@@ -11,6 +11,7 @@ add_executable(unit_tests
   unit/blf_rec_test.cpp
   unit/control/thrust_set_test.cpp unit/control/halfspace_projection_test.cpp
   unit/control/safety_filter_test.cpp unit/control/state_predictor_test.cpp
+  unit/estimation/force_disturbance_observer_test.cpp
 )
 target_link_libraries(unit_tests PRIVATE blf_sim blf_scenario blf_mcap blf_rec_commands
                                          GTest::gtest_main blf_warnings)
@@ -114,6 +115,15 @@ set(BLF_PY_TESTS
   LauncherFailures.test_ctrl_c_stops_everything
   ServiceGuards.test_refuses_without_the_fast_dds_profile)
 blf_python_tests(test_distributed distributed 400 ${BLF_PY_TESTS})
+
+# deploy/generate_scenarios.py and deploy/safety_suite.py: deterministic generator, every file
+# loads, fairness recomputed; 50 scenarios at 1213 rad/s, 20 ms state latency, safety filter on
+# (docs/safety_filter.md).
+blf_python_tests(test_safety_suite safety 300
+  Generator.test_same_seed_gives_identical_bytes
+  Generator.test_every_file_loads
+  Generator.test_fairness_holds_on_the_output
+  Suite.test_filter_on_at_1213_rad_s_and_20_ms)
 
 # deploy/: the launcher documents every option; compose.yaml parses (no engine needed).
 add_test(NAME deploy.launch_help COMMAND ${CMAKE_COMMAND} -E env python3 ${PROJECT_SOURCE_DIR}/deploy/launch.py --help)

@@ -10,9 +10,6 @@ namespace blf {
 namespace {
 
 constexpr double kHalfPi = 0.5 * std::numbers::pi;
-// gamma_i^2 is kept below 1 so that tan/sec^2 stay finite if a sampled loop overshoots the
-// barrier; any such sample is a safety failure and is reported by the caller.
-constexpr double kMaxGammaSquared = 1.0 - 1e-9;
 
 struct ObstacleGeometry {
   Vec3 r;          // x_1 - x_{o,i}
@@ -23,12 +20,12 @@ struct ObstacleGeometry {
   double gamma1;   // Gamma_{1,i} (13d)
 };
 
-ObstacleGeometry geometry(const Vec3& x1, const BarrierObstacle& o) {
+ObstacleGeometry geometry(const Vec3& x1, const BarrierObstacle& o, double max_gamma_squared) {
   ObstacleGeometry g;
   g.r = x1 - o.position_m;
   g.d = g.r.norm();
   g.gamma = o.eta * o.radius_m / g.d;
-  const double arg = kHalfPi * std::min(g.gamma * g.gamma, kMaxGammaSquared);
+  const double arg = kHalfPi * std::min(g.gamma * g.gamma, max_gamma_squared);
   const double c = std::cos(arg);
   g.sec2 = 1.0 / (c * c);
   g.tan_arg = std::tan(arg);
@@ -44,14 +41,14 @@ double fq_hat_rate(const BlfGains& g, const Vec3& e2, double fq_hat) {
   return g.c2 * n2 / std::sqrt(n2 + g.alpha_d * g.alpha_d) - g.adapt_leak * fq_hat;  // (14)
 }
 
-double gamma3_double_sum(const BlfParams&, const Vec3& x1,
+double gamma3_double_sum(const BlfParams& p, const Vec3& x1,
                          std::span<const BarrierObstacle> obstacles) {
   double sum = 0.0;
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
-    const ObstacleGeometry gi = geometry(x1, obstacles[i]);
+    const ObstacleGeometry gi = geometry(x1, obstacles[i], p.max_gamma_squared);
     for (std::size_t j = 0; j < obstacles.size(); ++j) {
       if (j == i) continue;
-      const ObstacleGeometry gj = geometry(x1, obstacles[j]);
+      const ObstacleGeometry gj = geometry(x1, obstacles[j], p.max_gamma_squared);
       sum -= obstacles[i].c * obstacles[j].k2 * gi.gamma1 * gj.sec2 * gi.r.dot(gj.r);  // (13f)
     }
   }
@@ -72,7 +69,7 @@ BlfTerms blf_evaluate(const BlfParams& p, const Vec3& x1, const Vec3& x2, const 
   double gamma1_dot_repulsive_diag = 0.0;
   double prop2_extra = 0.0;
   for (const BarrierObstacle& o : obstacles) {
-    const ObstacleGeometry og = geometry(x1, o);
+    const ObstacleGeometry og = geometry(x1, o, p.max_gamma_squared);
     t.distance_m.push_back(og.d);
     t.distance_ratio.push_back(og.gamma);
     const double d2 = og.d * og.d;

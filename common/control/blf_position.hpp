@@ -32,6 +32,11 @@ struct BlfParams {
   // docs/fixes.md, fix 4: saturates the attractive part -(k1 + c1/2) e1 of alpha_1 (12b) [m/s];
   // 0 disables (paper as printed).
   double attractive_speed_limit_m_s = 0.0;
+  // gamma_i^2 is kept below this so that tan/sec^2 of (12)-(13) stay finite if a sampled loop
+  // (or a noisy estimate) overshoots the barrier; any such sample of the truth is a safety
+  // failure, reported by the metrics. With the safety filter on, the filter keeps the distance
+  // and this bounds the BLF's barrier gain (docs/safety_filter.md).
+  double max_gamma_squared = 1.0 - 1e-9;
   double mass_kg = 2.0;            // M (a = 1/M)
   double linear_drag_kg_s = 0.01;  // K_d in f_1(x) of (4b)
   double gravity_m_s2 = 9.81;

@@ -97,8 +97,40 @@ BarrierRow barrier_row(const SafetyFilterParams& prm, const Vec3& p, const Vec3&
   return row;
 }
 
+double thrust_while_turning(std::span<const HalfSpace> rows, const Vec3& b3, double floor_N,
+                            double f_cmd) {
+  const auto worst = [&](double f) {
+    double w = -1e300;
+    for (const HalfSpace& r : rows) w = std::max(w, r.b - f * r.a.dot(b3));
+    return w;
+  };
+  const double at_cmd = worst(f_cmd);
+  if (at_cmd <= 0.0 || !(f_cmd > floor_N)) return f_cmd;
+  // The minimum lies at an end or where two rows of opposite slope cross.
+  double best_f = f_cmd, best = at_cmd;
+  const auto consider = [&](double f) {
+    if (f < floor_N || f > f_cmd) return;
+    const double w = worst(f);
+    if (w < best - 1e-9) {
+      best = w;
+      best_f = f;
+    }
+  };
+  consider(floor_N);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    for (std::size_t j = i + 1; j < rows.size(); ++j) {
+      const double ci = rows[i].a.dot(b3), cj = rows[j].a.dot(b3);
+      if ((ci > 0.0) != (cj > 0.0) && std::abs(ci - cj) > 1e-12) {
+        consider((rows[i].b - rows[j].b) / (ci - cj));
+      }
+    }
+  }
+  return best_f;
+}
+
 SafetyFilterResult SafetyFilter::filter(const Vec3& u_blf, const Vec3& p, const Vec3& v,
-                                        std::span<const FilterObstacle> obstacles, double tau) {
+                                        std::span<const FilterObstacle> obstacles, double tau,
+                                        const Vec3& body_z) {
   SafetyFilterResult out;
   out.u_N = u_blf;
   rows_.clear();
@@ -153,6 +185,9 @@ SafetyFilterResult SafetyFilter::filter(const Vec3& u_blf, const Vec3& p, const 
     out.fallback = true;
   }
   out.change_N = (out.u_N - u_real).norm();
+  const double f_cmd = realised_thrust(p_.thrust, out.u_N).norm();
+  const double f = thrust_while_turning(rows_, body_z.normalized(), p_.thrust.u3_min_N(), f_cmd);
+  if (f < f_cmd) out.thrust_N = f;
   return out;
 }
 

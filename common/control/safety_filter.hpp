@@ -71,14 +71,26 @@ struct SafetyFilterResult {
   double change_N = 0.0;           // |u - u_blf|
   double min_barrier_m_s = 1e300;  // min_i h_i (standard barriers)
   int solver_iterations = 0;
+  // > 0: the thrust magnitude [N] to command instead of |u_N| while the body turns towards u_N
+  // (the attitude still follows u_N's direction); see thrust_while_turning.
+  double thrust_N = 0.0;
 };
+
+// While the attitude turns, the thrust magnitude acts along the current body axis b3: row i
+// holds at once when f (a_i.b3) >= b_i. The magnitude in [floor, f_cmd] that least violates
+// the worst row (exact: the minimum of a convex piecewise-linear function); f_cmd when no row
+// is violated at f_cmd or nothing smaller helps.
+double thrust_while_turning(std::span<const HalfSpace> rows, const Vec3& body_z_world,
+                            double floor_N, double f_cmd_N);
 
 class SafetyFilter {
  public:
   explicit SafetyFilter(SafetyFilterParams p) : p_(p) {}
-  // u_blf from (12a) [N], state (p, v) predicted to when the command applies, lag tau [s].
+  // u_blf from (12a) [N], state (p, v) predicted to when the command applies, lag tau [s],
+  // the body z axis in world at that time.
   SafetyFilterResult filter(const Vec3& u_blf_N, const Vec3& p_m, const Vec3& v_m_s,
-                            std::span<const FilterObstacle> obstacles, double tau_s);
+                            std::span<const FilterObstacle> obstacles, double tau_s,
+                            const Vec3& body_z_world = Vec3::UnitZ());
   const SafetyFilterParams& params() const { return p_; }
 
  private:

@@ -6,8 +6,10 @@ namespace blf {
 
 TranslationalState predict_translation(const PredictorParams& prm, const TranslationalState& x0,
                                        const Vec3& body_z, double t_from, double t_to,
-                                       std::span<const CommandSample> sent) {
+                                       std::span<const CommandSample> sent,
+                                       const Vec3& disturbance_N) {
   TranslationalState x = x0;
+  x.body_z = body_z.normalized();
   const double age = t_to - t_from;
   if (!(age > 0.0)) return x;
   // The command in force at time t: the last one sent at or before it.
@@ -31,7 +33,7 @@ TranslationalState predict_translation(const PredictorParams& prm, const Transla
     Vec3 a = Vec3::Zero();  // before the first command: no thrust model, no acceleration
     if (c != nullptr && c->u_N.norm() > 0.0) {
       dir = (dir + decay * (c->u_N.normalized() - dir)).normalized();
-      a = c->u_N.norm() / prm.mass_kg * dir - g -
+      a = c->u_N.norm() / prm.mass_kg * dir - g + disturbance_N / prm.mass_kg -
           prm.linear_drag_kg_s / prm.mass_kg * x.velocity_m_s;
     }
     // Semi-implicit: the position uses the mean velocity of the step.
@@ -39,6 +41,7 @@ TranslationalState predict_translation(const PredictorParams& prm, const Transla
     x.position_m += 0.5 * h * (x.velocity_m_s + v_next);
     x.velocity_m_s = v_next;
   }
+  x.body_z = dir;
   return x;
 }
 

@@ -25,13 +25,15 @@ struct CommandSample {
 struct TranslationalState {
   Vec3 position_m = Vec3::Zero();
   Vec3 velocity_m_s = Vec3::Zero();
+  Vec3 body_z = Vec3::UnitZ();  // the thrust direction, world (predicted with the lag)
 };
 
 // From (p, v) and the body z axis in world at t_from, to t_to >= t_from. `sent` is ascending in
 // time; each command holds until the next. With no command sent before t_to the acceleration
-// is taken as zero (p + v dt).
+// is taken as zero (p + v dt). `disturbance_N`: a known estimate of f_d, world.
 TranslationalState predict_translation(const PredictorParams& prm, const TranslationalState& x,
                                        const Vec3& body_z_world, double t_from, double t_to,
-                                       std::span<const CommandSample> sent);
+                                       std::span<const CommandSample> sent,
+                                       const Vec3& disturbance_N = Vec3::Zero());
 
 }  // namespace blf

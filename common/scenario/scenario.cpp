@@ -149,11 +149,18 @@ GoalConfig read_goal(const Value& v) {
   return g;
 }
 
+// enabled: auto | true | false; auto leaves the optional unset.
+std::optional<bool> read_auto_bool(const Value& v) {
+  const std::string mode = v.choice({"auto", "true", "false"});
+  return mode == "auto" ? std::nullopt : std::optional<bool>(mode == "true");
+}
+
 SafetyFilterConfig read_safety_filter(const Value& v) {
-  const Map m = v.map({"enabled", "standoff_m", "barrier_rate_1_s", "attitude_lag_s",
-                       "predict_state", "braking_fraction", "thrust_reserve_fraction",
-                       "force_disturbance_bound_N", "obstacle_accel_bound_m_s2",
-                       "tangential_bias_m_s2", "velocity_sigmas", "unlimited_thrust_to_weight"});
+  const Map m =
+      v.map({"enabled", "standoff_m", "barrier_rate_1_s", "attitude_lag_s", "predict_state",
+             "braking_fraction", "thrust_reserve_fraction", "force_disturbance_bound_N",
+             "obstacle_accel_bound_m_s2", "tangential_bias_m_s2", "velocity_sigmas",
+             "unlimited_thrust_to_weight", "blf_max_distance_ratio"});
   SafetyFilterConfig c;
   m.get("enabled", c.enabled);
   m.get("standoff_m", c.standoff_m, ge(0));
@@ -167,16 +174,24 @@ SafetyFilterConfig read_safety_filter(const Value& v) {
   m.get("tangential_bias_m_s2", c.tangential_bias_m_s2, ge(0));
   m.get("velocity_sigmas", c.velocity_sigmas, ge(0));
   m.get("unlimited_thrust_to_weight", c.unlimited_thrust_to_weight, gt(1));
+  m.get("blf_max_distance_ratio", c.blf_max_distance_ratio, interval(0, true, 1, true));
   return c;
 }
 
 // position_control; `defaults` receives obstacle_defaults (k2, c, exit_time_s).
 void read_position_control(const Value& v, Scenario& s, ObstacleConfig& defaults) {
-  const Map m =
-      v.map({"velocity_mode", "k1", "k2", "adapt_leak", "c1", "c2", "alpha_d_m_s", "tau2_s", "eps1",
-             "fq_hat0", "z2_0_m_s", "obstacle_defaults", "latency_compensation", "safety_filter"});
+  const Map m = v.map({"velocity_mode", "k1", "k2", "adapt_leak", "c1", "c2", "alpha_d_m_s",
+                       "tau2_s", "eps1", "fq_hat0", "z2_0_m_s", "obstacle_defaults",
+                       "latency_compensation", "safety_filter", "disturbance_observer"});
   m.get("latency_compensation", s.position_options.latency_compensation);
   if (auto sf = m.find("safety_filter")) s.position_options.safety_filter = read_safety_filter(*sf);
+  if (auto dob = m.find("disturbance_observer")) {
+    const Map dm = dob->map({"enabled", "bandwidth_rad_s", "max_force_N"});
+    DisturbanceObserverConfig& c = s.position_options.disturbance_observer;
+    if (auto e = dm.find("enabled")) c.enabled = read_auto_bool(*e);
+    dm.get("bandwidth_rad_s", c.bandwidth_rad_s, gt(0));
+    dm.get("max_force_N", c.max_force_N, ge(0));
+  }
   if (auto mode = m.find("velocity_mode")) {
     s.velocity_mode = mode->choice({"known", "unknown"}) == "unknown"
                           ? ObstacleVelocityMode::kUnknown
@@ -231,9 +246,10 @@ ObstacleConfig read_obstacle(const Value& v, const ObstacleConfig& defaults) {
   return o;
 }
 
-AmfcParams read_attitude_control(const Value& v) {
-  const Map m = v.map(
-      {"q_diag", "gamma1_diag", "gamma2_diag", "beta1", "beta2", "euler_p_gain_1_s", "p0_diag"});
+AmfcParams read_attitude_control(const Value& v, Scenario& s) {
+  const Map m = v.map({"q_diag", "gamma1_diag", "gamma2_diag", "beta1", "beta2", "euler_p_gain_1_s",
+                       "p0_diag", "thrust_projection"});
+  if (auto tp = m.find("thrust_projection")) s.thrust_projection = read_auto_bool(*tp);
   AmfcParams a;
   m.get("q_diag", a.q_diag, gt(0));
   m.get("gamma1_diag", a.gamma1_diag, gt(0));
@@ -344,7 +360,7 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
           "duplicate id " + std::to_string(it->first) + " (already used by " + it->second + ")");
     }
   }
-  if (auto ac = root.find("attitude_control")) s.amfc = read_attitude_control(*ac);
+  if (auto ac = root.find("attitude_control")) s.amfc = read_attitude_control(*ac, s);
   if (auto fx = root.find("fixes")) s.fixes = read_fixes(*fx);
   if (auto cc = root.find("chance_constraint")) s.chance = read_chance(*cc);
   if (auto pe = root.find("perception")) s.perception = read_perception(*pe);

@@ -122,6 +122,19 @@ struct SafetyFilterConfig {
   double tangential_bias_m_s2 = 1.0;         // head-on deadlock breaker
   double velocity_sigmas = 2.0;              // track velocity std added to the closing speed
   double unlimited_thrust_to_weight = 50.0;  // the thrust bound when rotors are unlimited
+  // The BLF's distance ratio gamma_i of (10) is capped here in (12)-(13) while the filter is on:
+  // a noisy estimate that jumps across R_i then gives a bounded command, and the filter keeps
+  // the distance (docs/safety_filter.md).
+  double blf_max_distance_ratio = 0.99;
+};
+
+// position_control.disturbance_observer: estimates f_d of (2b) and subtracts it from u (12a)
+// (docs/safety_filter.md, "Disturbance observer"). `auto` (the default): on exactly when the
+// safety filter is, so the paper's mode is unchanged and the real-vehicle mode tracks f_d.
+struct DisturbanceObserverConfig {
+  std::optional<bool> enabled;   // unset = auto
+  double bandwidth_rad_s = 4.0;  // both observer poles at -bandwidth
+  double max_force_N = 3.0;      // bound on the estimate
 };
 
 // Options of the position controller that are not in the paper.
@@ -130,6 +143,10 @@ struct PositionOptions {
   // it): p += v * age. Off by default (the paper has no latency).
   bool latency_compensation = false;
   SafetyFilterConfig safety_filter;
+  DisturbanceObserverConfig disturbance_observer;
+  bool disturbance_observer_on() const {
+    return disturbance_observer.enabled.value_or(safety_filter.enabled);
+  }
 };
 
 struct OutputConfig {
@@ -150,6 +167,13 @@ struct Scenario {
   BlfGains blf;
   ObstacleVelocityMode velocity_mode = ObstacleVelocityMode::kKnown;
   AmfcParams amfc;
+  // attitude_control.thrust_projection: command only the thrust along the current body axis,
+  // f = max(floor, f_sp b3.b3_sp), while the attitude turns (docs/safety_filter.md). Unset =
+  // auto: on exactly when the safety filter is.
+  std::optional<bool> thrust_projection;
+  bool thrust_projection_on() const {
+    return thrust_projection.value_or(position_options.safety_filter.enabled);
+  }
   FixesConfig fixes;
   ChanceConstraintConfig chance;
   PerceptionConfig perception;

@@ -16,6 +16,10 @@ BlfParams make_blf_params(const Scenario& s) {
   p.mass_kg = s.vehicle.mass_kg;
   p.linear_drag_kg_s = s.vehicle.linear_drag_kg_s;
   p.gravity_m_s2 = s.vehicle.gravity_m_s2;
+  if (s.position_options.safety_filter.enabled) {
+    const double r = s.position_options.safety_filter.blf_max_distance_ratio;
+    p.max_gamma_squared = r * r;
+  }
   return p;
 }
 
@@ -69,6 +73,16 @@ PredictorParams make_predictor_params(const Scenario& s) {
   p.linear_drag_kg_s = s.vehicle.linear_drag_kg_s;
   p.attitude_lag_s = s.position_options.safety_filter.attitude_lag_s;
   p.step_s = 1.0 / s.rates.plant_hz;
+  return p;
+}
+
+DisturbanceObserverParams make_disturbance_observer_params(const Scenario& s) {
+  DisturbanceObserverParams p;
+  p.mass_kg = s.vehicle.mass_kg;
+  p.gravity_m_s2 = s.vehicle.gravity_m_s2;
+  p.linear_drag_kg_s = s.vehicle.linear_drag_kg_s;
+  p.bandwidth_rad_s = s.position_options.disturbance_observer.bandwidth_rad_s;
+  p.max_force_N = s.position_options.disturbance_observer.max_force_N;
   return p;
 }
 

@@ -9,6 +9,7 @@
 #include "control/blf_position.hpp"
 #include "control/safety_filter.hpp"
 #include "control/state_predictor.hpp"
+#include "estimation/force_disturbance_observer.hpp"
 #include "scenario/scenario.hpp"
 
 namespace blf {
@@ -20,6 +21,7 @@ AmfcParams make_amfc_params(const Scenario& s);
 // 85 deg when fix 1 is off), rotor limit less the torque reserve (docs/safety_filter.md).
 SafetyFilterParams make_safety_filter_params(const Scenario& s);
 PredictorParams make_predictor_params(const Scenario& s);
+DisturbanceObserverParams make_disturbance_observer_params(const Scenario& s);
 // The plant's disturbance, with fix 2 (torque scale) applied.
 Disturbance make_disturbance(const Scenario& s);
 // What the mixer knows of the vehicle: rotor geometry, not the inertia.

@@ -95,6 +95,9 @@ PositionStage::PositionStage(const Scenario& s)
     filter_.emplace(make_safety_filter_params(s));
     predictor_ = make_predictor_params(s);
   }
+  if (s.position_options.disturbance_observer_on()) {
+    dob_.emplace(make_disturbance_observer_params(s));
+  }
 }
 
 void PositionStage::set_goal(std::vector<Vec3> waypoints_m, double tolerance_m, double yaw_rad) {
@@ -107,13 +110,24 @@ const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x_in, d
                                               const Mat3& vehicle_cov) {
   QuadState x = x_in;
   const double state_age = t - state_time_s;
+  if (dob_) {  // on the measured state, with the thrust in force when it was measured
+    double thrust = s_.vehicle.mass_kg * s_.vehicle.gravity_m_s2;
+    for (const auto& [ts, f] : thrust_sent_) {
+      if (ts <= state_time_s) thrust = f;
+    }
+    dob_->update(state_time_s, x_in.velocity_m_s, rotation_from_euler(x_in.euler_rad).col(2),
+                 thrust);
+  }
   if (filter_ && s_.position_options.safety_filter.predict_state) {
     // Over the measured age with the commands actually sent (docs/safety_filter.md).
-    const TranslationalState pr =
-        predict_translation(predictor_, {x.position_m, x.velocity_m_s},
-                            rotation_from_euler(x.euler_rad).col(2), state_time_s, t, sent_);
+    const TranslationalState pr = predict_translation(
+        predictor_, {x.position_m, x.velocity_m_s}, rotation_from_euler(x.euler_rad).col(2),
+        state_time_s, t, sent_, disturbance_estimate_N());
     x.position_m = pr.position_m;
     x.velocity_m_s = pr.velocity_m_s;
+    body_z_ = pr.body_z;
+  } else if (filter_) {
+    body_z_ = rotation_from_euler(x.euler_rad).col(2);
   } else if (s_.position_options.latency_compensation) {
     x.position_m += x.velocity_m_s * state_age;  // constant velocity over the age
   }
@@ -161,8 +175,27 @@ const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x_in, d
   }
   const BlfTerms& terms = blf_.update(t - *t0_, dt_, x.position_m, x.velocity_m_s, x_d, inputs_);
   command_N_ = terms.u_N;
+  if (dob_) command_N_ -= dob_->force_N();  // the estimated f_d, cancelled
   if (filter_) apply_filter(t, state_age, x, tracks);
   setpoint_ = extract_attitude(extraction_, command_N_, yaw_rad_);
+  if (filter_) {
+    // While the body turns, the thrust it would push into a sphere with is held back.
+    if (filter_result_.thrust_N > 0.0) setpoint_.thrust_N = filter_result_.thrust_N;
+    // What the vehicle will make of it, for the predictor; a second of history is plenty.
+    const Vec3 realised = realised_thrust(filter_->params().thrust, command_N_);
+    sent_.push_back({t, realised.normalized() * std::min(setpoint_.thrust_N, realised.norm())});
+    if (sent_.size() > 2 && sent_[1].t_s < t - 1.0) sent_.erase(sent_.begin());
+  }
+  if (dob_) {  // what the rotors will give: the mixer caps the thrust at 4 k_l omega_max^2
+    const RotorGeometry& r = s_.vehicle.rotors;
+    const double cap = r.max_speed_rad_s > 0.0 && r.actuator == ActuatorModel::kRotors
+                           ? 4.0 * r.lift_coeff * r.max_speed_rad_s * r.max_speed_rad_s
+                           : setpoint_.thrust_N;
+    thrust_sent_.emplace_back(t, std::min(setpoint_.thrust_N, cap));
+    if (thrust_sent_.size() > 2 && thrust_sent_[1].first < t - 1.0) {
+      thrust_sent_.erase(thrust_sent_.begin());
+    }
+  }
   return setpoint_;
 }
 
@@ -185,7 +218,7 @@ void PositionStage::apply_filter(double t, double age, const QuadState& x,
   // the state's age when it is not predicted away.
   const double tau = c.attitude_lag_s + dt_ + (c.predict_state ? 0.0 : std::max(age, 0.0));
   filter_result_ =
-      filter_->filter(command_N_, x.position_m, x.velocity_m_s, filter_obstacles_, tau);
+      filter_->filter(command_N_, x.position_m, x.velocity_m_s, filter_obstacles_, tau, body_z_);
   command_N_ = filter_result_.u_N;
   SafetyFilterStats& st = filter_stats_;
   ++st.steps;
@@ -200,19 +233,24 @@ void PositionStage::apply_filter(double t, double age, const QuadState& x,
     ++st.fallback_steps;
     st.last_fallback_s = t;
   }
-  // What the vehicle will make of it, for the predictor; a second of history is plenty.
-  sent_.push_back({t, realised_thrust(filter_->params().thrust, command_N_)});
-  if (sent_.size() > 2 && sent_[1].t_s < t - 1.0) sent_.erase(sent_.begin());
 }
 
 AttitudeStage::AttitudeStage(const Scenario& s)
     : s_(s),
       dt_(static_cast<double>(loop_divisors(s.rates).attitude) / s.rates.plant_hz),
       amfc_(make_amfc_params(s)),
+      thrust_projection_(s.thrust_projection_on()),
+      thrust_floor_N_(make_extraction_params(s).u3_min_N),
       last_yaw_rad_(s.goal.yaw_rad) {}
 
 Wrench AttitudeStage::update(const AttitudeSetpoint& sp, const QuadState& x) {
-  return {sp.thrust_N, amfc_.update(dt_, sp.euler_rad, x.euler_rad, x.body_rate_rad_s)};
+  double thrust = sp.thrust_N;
+  if (thrust_projection_) {  // only what the current body axis can give towards the setpoint's
+    const double c =
+        rotation_from_euler(x.euler_rad).col(2).dot(rotation_from_euler(sp.euler_rad).col(2));
+    thrust = std::max(std::min(thrust, thrust_floor_N_), thrust * c);
+  }
+  return {thrust, amfc_.update(dt_, sp.euler_rad, x.euler_rad, x.body_rate_rad_s)};
 }
 
 Wrench AttitudeStage::update(double t, const AttitudeSetpoint* sp, double sp_time_s,

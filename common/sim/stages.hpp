@@ -12,6 +12,7 @@
 #include "control/mixer.hpp"
 #include "control/waypoints.hpp"
 #include "estimation/cv_kalman.hpp"
+#include "estimation/force_disturbance_observer.hpp"
 #include "scenario/scenario.hpp"
 #include "sim/failsafe.hpp"
 #include "sim/setup.hpp"
@@ -110,6 +111,8 @@ class PositionStage {
   const AttitudeSetpoint& setpoint() const { return setpoint_; }
   bool filter_enabled() const { return filter_.has_value(); }
   const SafetyFilterStats& filter_stats() const { return filter_stats_; }
+  // The disturbance observer's estimate of f_d [N], world; zero when it is off.
+  Vec3 disturbance_estimate_N() const { return dob_ ? dob_->force_N() : Vec3::Zero(); }
   // The last update's filter outcome and the command it produced (the BLF's when off).
   const SafetyFilterResult& filter_result() const { return filter_result_; }
   const Vec3& command_N() const { return command_N_; }
@@ -122,8 +125,11 @@ class PositionStage {
   double dt_;
   BlfPositionController blf_;
   std::optional<SafetyFilter> filter_;
+  std::optional<ForceDisturbanceObserver> dob_;
+  std::vector<std::pair<double, double>> thrust_sent_;  // (t [s], thrust [N]), for the observer
   PredictorParams predictor_;
   std::vector<CommandSample> sent_;  // the commands sent, for the predictor
+  Vec3 body_z_ = Vec3::UnitZ();      // the body axis when the command applies
   std::vector<FilterObstacle> filter_obstacles_;
   SafetyFilterResult filter_result_;
   SafetyFilterStats filter_stats_;
@@ -153,6 +159,8 @@ class AttitudeStage {
   const Scenario& s_;
   double dt_;
   AmfcAttitudeController amfc_;
+  bool thrust_projection_;
+  double thrust_floor_N_;
   FailsafeLog failsafe_;
   double last_yaw_rad_;
 };

@@ -7,6 +7,7 @@ position_control and the safety filter on: at least 49 pass and none violates a 
   cd tests/integration && python3 -m unittest -v test_safety_suite
 """
 import csv
+import importlib.util
 import json
 import math
 import os
@@ -47,11 +48,7 @@ def the_set():
 def load_yaml(paths):
     """The files parsed, by PyYAML here or, if this Python lacks it, Debian's python3."""
     code = "import json, sys, yaml; print(json.dumps([yaml.safe_load(open(p)) for p in sys.argv[1:]]))"
-    try:
-        import yaml  # noqa: F401
-        exe = sys.executable
-    except ImportError:
-        exe = "/usr/bin/python3"
+    exe = sys.executable if importlib.util.find_spec("yaml") else "/usr/bin/python3"
     r = subprocess.run([exe, "-c", code, *map(str, paths)], capture_output=True, text=True,
                        check=True)
     return json.loads(r.stdout)

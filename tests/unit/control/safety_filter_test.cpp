@@ -167,3 +167,35 @@ TEST(SafetyFilter, ExitConstraintIsBoundedAndVanishesWhenMet) {
 
 }  // namespace
 }  // namespace blf
+
+namespace blf {
+namespace {
+
+// Row 0 wants outward acceleration along a normal pointing down and sideways while the body
+// still points up: every newton of thrust now pushes inwards, so the floor is best.
+TEST(ThrustWhileTurning, HoldsBackThrustThatPushesInwards) {
+  const Vec3 n = Vec3(0.57, 0, -0.82).normalized();
+  const std::vector<HalfSpace> rows{{n, 5.0}};
+  EXPECT_DOUBLE_EQ(thrust_while_turning(rows, Vec3::UnitZ(), 3.9, 53.0), 3.9);
+  // Pointing the other way, more thrust helps: keep the command.
+  EXPECT_DOUBLE_EQ(thrust_while_turning(rows, n, 3.9, 53.0), 53.0);
+  // Nothing violated at the command: unchanged.
+  const std::vector<HalfSpace> slack{{n, -100.0}};
+  EXPECT_DOUBLE_EQ(thrust_while_turning(slack, Vec3::UnitZ(), 3.9, 53.0), 53.0);
+}
+
+// Two rows pull opposite ways: the best magnitude is where their violations cross.
+TEST(ThrustWhileTurning, BalancesOpposingRowsExactly) {
+  const Vec3 b3 = Vec3::UnitZ();
+  const std::vector<HalfSpace> rows{{Vec3::UnitZ(), 20.0}, {Vec3(0.6, 0, -0.8), -4.0}};
+  const double f = thrust_while_turning(rows, b3, 3.9, 53.0);
+  // 20 - f = -4 + 0.8 f  ->  f = 24 / 1.8
+  EXPECT_NEAR(f, 24.0 / 1.8, 1e-9);
+  for (double g : {f - 1.0, f + 1.0}) {
+    const double worst_g = std::max(20.0 - g, -4.0 + 0.8 * g);
+    EXPECT_GT(worst_g, std::max(20.0 - f, -4.0 + 0.8 * f));
+  }
+}
+
+}  // namespace
+}  // namespace blf
