@@ -76,6 +76,8 @@ position_control:  # (12)-(14), Theorem 1
     obstacle_accel_bound_m_s2: 2.0  # |x_ddot_o| bound
     tangential_bias_m_s2: 1.0       # breaks head-on deadlocks
     velocity_sigmas: 2.0            # track velocity std added to the closing speed
+    blf_max_distance_ratio: 0.99    # gamma_i of (10) capped in (12)-(13) while the filter is on
+  disturbance_observer: {enabled: auto, bandwidth_rad_s: 4.0, max_force_N: 3.0}  # auto: with the filter
 
 attitude_control:  # AMFC (33)
   q_diag: [0.01, 0.01, 0.01]
@@ -85,6 +87,7 @@ attitude_control:  # AMFC (33)
   beta2: 1.0
   euler_p_gain_1_s: 20.0
   p0_diag: [0, 0, 0]
+  thrust_projection: auto   # f_sp (b3 . b3_sp) while the attitude turns; auto: with the filter
 
 fixes:  # docs/fixes.md; all enabled: false = the paper as printed
   thrust_floor: {enabled: true, u3_min_fraction_of_weight: 0.2, tilt_limit_deg: 60}

@@ -576,6 +576,25 @@ TEST(ScenarioFiles, SafetyFilterFilesAreThePaperScenariosOnARealVehicle) {
   }
 }
 
+// auto: the observer and the thrust projection follow the filter; explicit values win.
+TEST(ScenarioParse, RealVehicleCompanionsFollowTheFilter) {
+  const Scenario paper = load_scenario(kS1);
+  EXPECT_FALSE(paper.position_options.disturbance_observer_on());
+  EXPECT_FALSE(paper.thrust_projection_on());
+  const Scenario filtered = load_scenario(kS1, {"position_control.safety_filter.enabled=true"});
+  EXPECT_TRUE(filtered.position_options.disturbance_observer_on());
+  EXPECT_TRUE(filtered.thrust_projection_on());
+  const Scenario off = load_scenario(kS1, {"position_control.safety_filter.enabled=true",
+                                           "position_control.disturbance_observer.enabled=false",
+                                           "attitude_control.thrust_projection=false"});
+  EXPECT_FALSE(off.position_options.disturbance_observer_on());
+  EXPECT_FALSE(off.thrust_projection_on());
+  const Scenario on = load_scenario(kS1, {"position_control.disturbance_observer.enabled=true"});
+  EXPECT_TRUE(on.position_options.disturbance_observer_on());
+  EXPECT_TRUE(contains(s1_error({"attitude_control.thrust_projection=maybe"}),
+                       "attitude_control.thrust_projection"));
+}
+
 TEST(ScenarioErrors, SafetyFilterKeysAreChecked) {
   EXPECT_EQ(s1_error({"position_control.safety_filter.braking_fraction=1.5"}),
             "position_control.safety_filter.braking_fraction: must be in (0, 1] (got 1.5)");
