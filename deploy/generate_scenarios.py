@@ -12,7 +12,8 @@ rest) and manifest.json (file, family, variant, seed and a one-line description 
 
 Families: static_path (spheres on and beside the straight line start -> goal), moving_intercept
 (spheres aimed at the nominal path from below, the side or above), start_inside (the vehicle
-starts inside one sphere, d(0) in [0.5, 0.95] R, exit by 0.5 s, plus 1-3 others), waypoint_legs
+starts inside one sphere, d(0) in [0.5, 0.95] R, exit by 0.5 s, and only where a vehicle can
+leave it ahead of the exit schedule eta(t) R of (11): see exit_problem; plus 1-3 others), waypoint_legs
 (2-4 waypoints, spheres beside the legs), dense_clutter (16 static spheres).
 
 The nominal path is the obstacle-free flight of the BLF (12a) with these gains on a point mass.
@@ -26,6 +27,8 @@ from every moving sphere's centre at all times (except the sphere start_inside s
 and waypoints >= 1.5 m from every sphere surface at all times (sampled every 0.05 s); static
 spheres >= 1.5 m apart surface to surface, or one inside the other; obstacle acceleration
 <= 10 m/s^2 (intercepting spheres <= 1.5 m/s^2 and <= 1.5 m/s).
+A start inside a sphere must be leavable: deep starts are caught by eta(t) R, whose boundary
+moves out at 3 R / T_s at first, whatever the vehicle does (exit_problem).
 """
 import argparse
 import hashlib
