@@ -116,6 +116,11 @@ set(BLF_PY_TESTS
   ServiceGuards.test_refuses_without_the_fast_dds_profile)
 blf_python_tests(test_distributed distributed 400 ${BLF_PY_TESTS})
 
+# The paper's mode bit for bit: S1-S3 trajectories against digests of the project before the
+# safety filter (docs/safety_filter.md).
+blf_python_tests(test_paper_mode_golden scenario 120
+  PaperModeGolden.test_s1_s2_s3_trajectories_are_bitwise_unchanged)
+
 # deploy/generate_scenarios.py and deploy/safety_suite.py: deterministic generator, every file
 # loads, fairness recomputed; 50 scenarios at 1213 rad/s, 20 ms state latency, safety filter on
 # (docs/safety_filter.md).

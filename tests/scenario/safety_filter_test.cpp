@@ -122,6 +122,26 @@ TEST(SafetyFilter, ThePaperModeCrossesABarrierAtTheSameRotorLimit) {
   }
 }
 
+// Exactly head on: start, sphere and goal on one vertical line, no disturbance, no initial
+// velocity or filter bias to break the symmetry. Without the tangential bias the vehicle stalls
+// above the sphere; with it, it slides round and arrives.
+TEST(SafetyFilter, BreaksAnExactlyHeadOnDeadlock) {
+  const std::vector<std::string> head_on = {
+      "obstacles=[{id: 1, initial_position_m: [0, 0, 5], safety_radius_m: 2}]", "disturbance={}",
+      "initial_state={position_m: [0, 0, 10]}", "position_control.z2_0_m_s=[0, 0, 0]"};
+  std::vector<std::string> stall = head_on;
+  stall.push_back("position_control.safety_filter.tangential_bias_m_s2=0");
+  const Flight stalled = fly("s1_safety_filter.yaml", stall);
+  const Flight biased = fly("s1_safety_filter.yaml", head_on);
+  expect_safe(stalled.metrics, 1213, "no bias");
+  expect_safe(biased.metrics, 1213, "bias");
+  EXPECT_FALSE(stalled.metrics.time_to_goal_s.has_value());
+  EXPECT_GT(stalled.metrics.final_position_error_m, 5.0);  // parked on the sphere's top
+  ASSERT_TRUE(biased.metrics.time_to_goal_s.has_value());
+  EXPECT_LT(*biased.metrics.time_to_goal_s, 30.0);
+  EXPECT_LT(biased.metrics.final_position_error_m, 0.1);
+}
+
 class TrackNoise : public ::testing::TestWithParam<std::string> {};
 
 // 10 cm of track noise, Prop. 1 radii on the spheres (semi-axes = R_i), 100 seeds.
