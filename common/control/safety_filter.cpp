@@ -99,33 +99,34 @@ BarrierRow barrier_row(const SafetyFilterParams& prm, const Vec3& p, const Vec3&
 
 double thrust_while_turning(std::span<const HalfSpace> rows, const Vec3& b3, double floor_N,
                             double f_cmd) {
-  const auto worst = [&](double f) {
-    double w = -1e300;
-    for (const HalfSpace& r : rows) w = std::max(w, r.b - f * r.a.dot(b3));
-    return w;
-  };
-  const double at_cmd = worst(f_cmd);
-  if (at_cmd <= 0.0 || !(f_cmd > floor_N)) return f_cmd;
-  // The minimum lies at an end or where two rows of opposite slope cross.
-  double best_f = f_cmd, best = at_cmd;
-  const auto consider = [&](double f) {
-    if (f < floor_N || f > f_cmd) return;
-    const double w = worst(f);
-    if (w < best - 1e-9) {
-      best = w;
-      best_f = f;
-    }
-  };
-  consider(floor_N);
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    for (std::size_t j = i + 1; j < rows.size(); ++j) {
-      const double ci = rows[i].a.dot(b3), cj = rows[j].a.dot(b3);
-      if ((ci > 0.0) != (cj > 0.0) && std::abs(ci - cj) > 1e-12) {
-        consider((rows[i].b - rows[j].b) / (ci - cj));
+  // g(f) = max_i (b_i - f c_i), c_i = a_i.b3, is convex and piecewise linear: the rows that
+  // more thrust helps (c_i > 0) give a decreasing envelope D, the others a non-decreasing one I.
+  // The minimum over [floor, f_cmd] is where D meets I, or an end.
+  const auto envelopes = [&](double f, double& dec, double& inc) {
+    dec = inc = -1e300;
+    for (const HalfSpace& r : rows) {
+      const double c = r.a.dot(b3), v = r.b - f * c;
+      if (c > 0.0) {
+        dec = std::max(dec, v);
+      } else {
+        inc = std::max(inc, v);
       }
     }
+  };
+  double dec = 0.0, inc = 0.0;
+  envelopes(f_cmd, dec, inc);
+  const double at_cmd = std::max(dec, inc);
+  if (at_cmd <= 0.0 || !(f_cmd > floor_N) || dec >= inc) return f_cmd;  // D rules: more is better
+  double lo = floor_N, hi = f_cmd;
+  envelopes(lo, dec, inc);
+  if (dec <= inc) return std::max(dec, inc) < at_cmd - 1e-9 ? lo : f_cmd;  // I rules throughout
+  for (int k = 0; k < 48; ++k) {  // bisection on D - I, decreasing: 2^-48 of the interval
+    const double mid = 0.5 * (lo + hi);
+    envelopes(mid, dec, inc);
+    (dec > inc ? lo : hi) = mid;
   }
-  return best_f;
+  envelopes(hi, dec, inc);
+  return std::max(dec, inc) < at_cmd - 1e-9 ? hi : f_cmd;
 }
 
 SafetyFilterResult SafetyFilter::filter(const Vec3& u_blf, const Vec3& p, const Vec3& v,

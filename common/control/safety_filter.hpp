@@ -78,8 +78,9 @@ struct SafetyFilterResult {
 
 // While the attitude turns, the thrust magnitude acts along the current body axis b3: row i
 // holds at once when f (a_i.b3) >= b_i. The magnitude in [floor, f_cmd] that least violates
-// the worst row (exact: the minimum of a convex piecewise-linear function); f_cmd when no row
-// is violated at f_cmd or nothing smaller helps.
+// the worst row (the minimum of a convex piecewise-linear function, by bisection where the
+// envelope of the rows more thrust helps meets the others'); f_cmd when no row is violated at
+// f_cmd or nothing smaller helps.
 double thrust_while_turning(std::span<const HalfSpace> rows, const Vec3& body_z_world,
                             double floor_N, double f_cmd_N);
 
