@@ -195,6 +195,23 @@ int replay(const ReplayOptions& o) {
     it->second.first->write(m.data);
     ++sent;
   }
+  // Every service waited for reads ServiceStatus too. Its reader must have matched ours before we
+  // leave, or a replayed "plant finished" never reaches it: discovery is not symmetric in time,
+  // and a reader that matches while our transient-local writer lives still gets the last status.
+  const auto expected = static_cast<int>(split(o.wait_ready).size());
+  for (auto& [id, w] : writers) {
+    if (r.channels().at(id).topic != "ServiceStatus") continue;
+    const std::int64_t until =
+        runtime::monotonic_ns() + static_cast<std::int64_t>(o.match_timeout_s * 1e9);
+    while (w.first->matched_readers() < expected && runtime::monotonic_ns() < until &&
+           !runtime::stop_requested()) {
+      runtime::sleep_until_ns(runtime::monotonic_ns() + 10'000'000);
+    }
+    if (w.first->matched_readers() < expected) {
+      spdlog::warn("replay: ServiceStatus matched {} of the {} services waited for",
+                   w.first->matched_readers(), expected);
+    }
+  }
   for (auto& [id, w] : writers) {
     if (!w.first->wait_acknowledged(std::chrono::seconds(5))) {
       spdlog::warn("replay: {} not acknowledged by every reader within 5 s",
