@@ -446,7 +446,8 @@ def fig_safety_filter(traj, diag, metrics, title, out_dir):
         lim = spike_limits(np.r_[blf.ravel(), cmd.ravel()])
         if lim:
             ax[2].set_ylim(*lim)
-    style(ax[2], "force [N], world", "(c) BLF command against the filtered one" if blf is not None
+    style(ax[2], "force [N], world", "(c) BLF command (12a) against the one sent (filtered, less "
+          "the disturbance observer's estimate when it is on)" if blf is not None
           else "(c) no u_blf/u_cmd columns (in-process trajectory.csv has them)",
           legend=blf is not None, ncol=3)
     finish(fig, out_dir, "safety_filter.png", f"{title}: safety filter")
