@@ -1,8 +1,15 @@
 #include "control/state_predictor.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace blf {
+
+const CommandSample* command_in_force(std::span<const CommandSample> sent, double t) {
+  const auto it = std::upper_bound(sent.begin(), sent.end(), t,
+                                   [](double x, const CommandSample& c) { return x < c.t_s; });
+  return it == sent.begin() ? nullptr : &*std::prev(it);
+}
 
 TranslationalState predict_translation(const PredictorParams& prm, const TranslationalState& x0,
                                        const Vec3& body_z, double t_from, double t_to,
@@ -12,12 +19,6 @@ TranslationalState predict_translation(const PredictorParams& prm, const Transla
   x.body_z = body_z.normalized();
   const double age = t_to - t_from;
   if (!(age > 0.0)) return x;
-  // The command in force at time t: the last one sent at or before it.
-  std::size_t k = 0;
-  auto command_at = [&](double t) -> const CommandSample* {
-    while (k + 1 < sent.size() && sent[k + 1].t_s <= t) ++k;
-    return (!sent.empty() && sent[k].t_s <= t) ? &sent[k] : nullptr;
-  };
   if (sent.empty() || sent.front().t_s > t_to) {
     x.position_m += x.velocity_m_s * age;
     return x;
@@ -29,7 +30,7 @@ TranslationalState predict_translation(const PredictorParams& prm, const Transla
   const Vec3 g(0.0, 0.0, prm.gravity_m_s2);
   for (int i = 0; i < n; ++i) {
     const double t = t_from + i * h;
-    const CommandSample* c = command_at(t);
+    const CommandSample* c = command_in_force(sent, t);
     Vec3 a = Vec3::Zero();  // before the first command: no thrust model, no acceleration
     if (c != nullptr && c->u_N.norm() > 0.0) {
       dir = (dir + decay * (c->u_N.normalized() - dir)).normalized();

@@ -28,6 +28,9 @@ struct TranslationalState {
   Vec3 body_z = Vec3::UnitZ();  // the thrust direction, world (predicted with the lag)
 };
 
+// The command in force at time t: the last one of `sent` (ascending) sent at or before t.
+const CommandSample* command_in_force(std::span<const CommandSample> sent, double t_s);
+
 // From (p, v) and the body z axis in world at t_from, to t_to >= t_from. `sent` is ascending in
 // time; each command holds until the next. With no command sent before t_to the acceleration
 // is taken as zero (p + v dt). `disturbance_N`: a known estimate of f_d, world.

@@ -17,6 +17,11 @@ Mat4 allocation_matrix(const RotorGeometry& g) {
   return b;
 }
 
+double rotor_thrust_limit_N(const RotorGeometry& g) {
+  if (g.max_speed_rad_s <= 0.0 || g.actuator != ActuatorModel::kRotors) return 0.0;
+  return 4.0 * g.lift_coeff * g.max_speed_rad_s * g.max_speed_rad_s;
+}
+
 Wrench wrench_from_rotor_speeds(const RotorGeometry& g, const Vec4& speed) {
   Vec4 sq;
   for (int k = 0; k < 4; ++k) {
@@ -32,15 +37,15 @@ Wrench wrench_from_rotor_speeds(const RotorGeometry& g, const Vec4& speed) {
   return {ft[0], ft.tail<3>()};
 }
 
-QuadState dynamics(const QuadrotorParams& q, const QuadState& s, const Wrench& w,
-                   const Vec3& fd, const Vec3& taud) {
+QuadState dynamics(const QuadrotorParams& q, const QuadState& s, const Wrench& w, const Vec3& fd,
+                   const Vec3& taud) {
   const Mat3 r = rotation_from_euler(s.euler_rad);
   const Vec3 thrust_body(0.0, 0.0, w.thrust_N);
   const Vec3 gravity(0.0, 0.0, q.gravity_m_s2);
   const Mat3& j = q.inertia_kg_m2;
   const Vec3& om = s.body_rate_rad_s;
   QuadState d;
-  d.position_m = s.velocity_m_s;                                         // (2a)
+  d.position_m = s.velocity_m_s;                                             // (2a)
   d.velocity_m_s = (r * thrust_body - q.linear_drag_kg_s * s.velocity_m_s -  // (2b)
                     q.mass_kg * gravity + fd) /
                    q.mass_kg;

@@ -34,16 +34,20 @@ struct Disturbance {
 };
 
 struct QuadState {
-  Vec3 position_m = Vec3::Zero();         // p, world
-  Vec3 velocity_m_s = Vec3::Zero();       // v, world
-  Vec3 euler_rad = Vec3::Zero();          // [phi, theta, psi]
-  Vec3 body_rate_rad_s = Vec3::Zero();    // omega, body
+  Vec3 position_m = Vec3::Zero();       // p, world
+  Vec3 velocity_m_s = Vec3::Zero();     // v, world
+  Vec3 euler_rad = Vec3::Zero();        // [phi, theta, psi]
+  Vec3 body_rate_rad_s = Vec3::Zero();  // omega, body
 };
 
 struct Wrench {
-  double thrust_N = 0.0;            // f, along body z
-  Vec3 torque_N_m = Vec3::Zero();   // tau, body
+  double thrust_N = 0.0;           // f, along body z
+  Vec3 torque_N_m = Vec3::Zero();  // tau, body
 };
+
+// The largest collective thrust 4 k_l omega_max^2 of (1) [N]; 0 when the rotors are unlimited
+// (omega_max = 0, or the ideal actuator).
+double rotor_thrust_limit_N(const RotorGeometry& g);
 
 // Eq. (1): rotor speeds -> (f, tau). Applies the actuator model (clamp or signed squares).
 Wrench wrench_from_rotor_speeds(const RotorGeometry& g, const Vec4& rotor_speed_rad_s);

@@ -368,10 +368,9 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
   if (s.faults.seed == 0) s.faults.seed = s.seed;
   if (auto fs = root.find("failsafe")) s.failsafe = scenario_detail::read_failsafe(*fs);
   const SafetyFilterConfig& sf = s.position_options.safety_filter;
-  const RotorGeometry& rot = s.vehicle.rotors;
-  if (sf.enabled && rot.max_speed_rad_s > 0.0 && rot.actuator == ActuatorModel::kRotors) {
-    const double usable = (1.0 - sf.thrust_reserve_fraction) * 4.0 * rot.lift_coeff *
-                          rot.max_speed_rad_s * rot.max_speed_rad_s;
+  const double limit = rotor_thrust_limit_N(s.vehicle.rotors);
+  if (sf.enabled && limit > 0.0) {
+    const double usable = (1.0 - sf.thrust_reserve_fraction) * limit;
     const double weight = s.vehicle.mass_kg * s.vehicle.gravity_m_s2;
     if (!(usable > 1.05 * weight)) {
       throw ScenarioError(origin, "vehicle.rotors.max_speed_rad_s",

@@ -42,7 +42,6 @@ AmfcParams make_amfc_params(const Scenario& s) {
 SafetyFilterParams make_safety_filter_params(const Scenario& s) {
   const SafetyFilterConfig& c = s.position_options.safety_filter;
   const double weight = s.vehicle.mass_kg * s.vehicle.gravity_m_s2;
-  const RotorGeometry& r = s.vehicle.rotors;
   SafetyFilterParams p;
   p.mass_kg = s.vehicle.mass_kg;
   p.gravity_m_s2 = s.vehicle.gravity_m_s2;
@@ -51,10 +50,9 @@ SafetyFilterParams make_safety_filter_params(const Scenario& s) {
   const double deg = std::numbers::pi / 180.0;
   const double tilt =
       s.fixes.thrust_floor ? std::min(s.fixes.tilt_limit_rad, 89.0 * deg) : 85.0 * deg;
-  const bool limited = r.max_speed_rad_s > 0.0 && r.actuator == ActuatorModel::kRotors;
-  const double thrust_max = limited ? (1.0 - c.thrust_reserve_fraction) * 4.0 * r.lift_coeff *
-                                          r.max_speed_rad_s * r.max_speed_rad_s
-                                    : c.unlimited_thrust_to_weight * weight;
+  const double limit = rotor_thrust_limit_N(s.vehicle.rotors);
+  const double thrust_max = limit > 0.0 ? (1.0 - c.thrust_reserve_fraction) * limit
+                                        : c.unlimited_thrust_to_weight * weight;
   p.thrust = ThrustSet(floor, tilt, thrust_max);
   p.force_disturbance_bound_N = c.force_disturbance_bound_N;
   p.obstacle_accel_bound_m_s2 = c.obstacle_accel_bound_m_s2;

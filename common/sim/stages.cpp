@@ -111,10 +111,8 @@ const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x_in, d
   QuadState x = x_in;
   const double state_age = t - state_time_s;
   if (dob_) {  // on the measured state, with the thrust in force when it was measured
-    double thrust = s_.vehicle.mass_kg * s_.vehicle.gravity_m_s2;
-    for (const auto& [ts, f] : thrust_sent_) {
-      if (ts <= state_time_s) thrust = f;
-    }
+    const CommandSample* c = command_in_force(sent_, state_time_s);
+    const double thrust = c ? c->u_N.norm() : s_.vehicle.mass_kg * s_.vehicle.gravity_m_s2;
     dob_->update(state_time_s, x_in.velocity_m_s, rotation_from_euler(x_in.euler_rad).col(2),
                  thrust);
   }
@@ -178,23 +176,13 @@ const AttitudeSetpoint& PositionStage::update(double t, const QuadState& x_in, d
   if (dob_) command_N_ -= dob_->force_N();  // the estimated f_d, cancelled
   if (filter_) apply_filter(t, state_age, x, tracks);
   setpoint_ = extract_attitude(extraction_, command_N_, yaw_rad_);
-  if (filter_) {
-    // While the body turns, the thrust it would push into a sphere with is held back.
-    if (filter_result_.thrust_N > 0.0) setpoint_.thrust_N = filter_result_.thrust_N;
-    // What the vehicle will make of it, for the predictor; a second of history is plenty.
-    const Vec3 realised = realised_thrust(filter_->params().thrust, command_N_);
-    sent_.push_back({t, realised.normalized() * std::min(setpoint_.thrust_N, realised.norm())});
+  // While the body turns, the thrust it would push into a sphere with is held back.
+  if (filter_ && filter_result_.thrust_N > 0.0) setpoint_.thrust_N = filter_result_.thrust_N;
+  if (filter_ || dob_) {  // what the vehicle will make of it: the mixer caps the thrust
+    const double limit = rotor_thrust_limit_N(s_.vehicle.rotors);
+    const double thrust = limit > 0.0 ? std::min(setpoint_.thrust_N, limit) : setpoint_.thrust_N;
+    sent_.push_back({t, thrust * rotation_from_euler(setpoint_.euler_rad).col(2)});
     if (sent_.size() > 2 && sent_[1].t_s < t - 1.0) sent_.erase(sent_.begin());
-  }
-  if (dob_) {  // what the rotors will give: the mixer caps the thrust at 4 k_l omega_max^2
-    const RotorGeometry& r = s_.vehicle.rotors;
-    const double cap = r.max_speed_rad_s > 0.0 && r.actuator == ActuatorModel::kRotors
-                           ? 4.0 * r.lift_coeff * r.max_speed_rad_s * r.max_speed_rad_s
-                           : setpoint_.thrust_N;
-    thrust_sent_.emplace_back(t, std::min(setpoint_.thrust_N, cap));
-    if (thrust_sent_.size() > 2 && thrust_sent_[1].first < t - 1.0) {
-      thrust_sent_.erase(thrust_sent_.begin());
-    }
   }
   return setpoint_;
 }

@@ -126,10 +126,11 @@ class PositionStage {
   BlfPositionController blf_;
   std::optional<SafetyFilter> filter_;
   std::optional<ForceDisturbanceObserver> dob_;
-  std::vector<std::pair<double, double>> thrust_sent_;  // (t [s], thrust [N]), for the observer
   PredictorParams predictor_;
-  std::vector<CommandSample> sent_;  // the commands sent, for the predictor
-  Vec3 body_z_ = Vec3::UnitZ();      // the body axis when the command applies
+  // The thrust vectors sent (the setpoint's axis, the thrust the rotors give), for the predictor
+  // and the observer; a second of them.
+  std::vector<CommandSample> sent_;
+  Vec3 body_z_ = Vec3::UnitZ();  // the body axis when the command applies
   std::vector<FilterObstacle> filter_obstacles_;
   SafetyFilterResult filter_result_;
   SafetyFilterStats filter_stats_;
