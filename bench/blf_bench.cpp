@@ -5,8 +5,8 @@
 #include <random>
 
 #include "control/blf_position.hpp"
+#include "node/closed_loop.hpp"
 #include "scenario/scenario.hpp"
-#include "sim/closed_loop.hpp"
 
 namespace {
 

@@ -14,13 +14,28 @@ target_link_libraries(blf_control PUBLIC blf_model PRIVATE blf_warnings)
 add_library(blf_estimation estimation/cv_kalman.cpp estimation/force_disturbance_observer.cpp)
 target_link_libraries(blf_estimation PUBLIC blf_model PRIVATE blf_warnings)
 
-# The five stages of the system and their in-process composition at the loop rates.
-add_library(blf_sim sim/stages.cpp sim/closed_loop.cpp sim/metrics.cpp sim/setup.cpp)
-target_link_libraries(blf_sim PUBLIC blf_control blf_estimation blf_scenario PRIVATE blf_warnings)
+# The five stages of the system, the metrics and the reports every run writes.
+add_library(blf_sim sim/stages.cpp sim/metrics.cpp sim/setup.cpp sim/step_record.cpp
+                    sim/report.cpp)
+target_link_libraries(blf_sim PUBLIC blf_control blf_estimation blf_scenario
+                                     nlohmann_json::nlohmann_json PRIVATE blf_warnings)
+
+# The topology manifest of idl/blf_msgs.idl as data (node/topology.hpp).
+add_library(blf_topology node/topology.cpp)
+target_include_directories(blf_topology PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(blf_topology PUBLIC blf_msgs PRIVATE blf_warnings)
+
+# Nodes (common/nodes: the five loops as plain objects on blf::msg) and the in-process executor
+# (docs/architecture.md). No DDS and no clocks: the distributed executors live in services/.
+add_library(blf_node node/inprocess_executor.cpp node/closed_loop.cpp nodes/plant_node.cpp
+                     nodes/perception_node.cpp nodes/position_node.cpp nodes/attitude_node.cpp
+                     nodes/mixer_node.cpp)
+target_link_libraries(blf_node PUBLIC blf_sim blf_topology blf_fault blf_msgs PRIVATE blf_warnings)
 
 # Scenario files -> typed configuration (reads files; kept apart from the math).
 add_library(blf_scenario scenario/scenario.cpp scenario/yaml_reader.cpp scenario/faults_reader.cpp)
-target_link_libraries(blf_scenario PUBLIC blf_model blf_control blf_fault PRIVATE yaml-cpp blf_warnings)
+target_link_libraries(blf_scenario PUBLIC blf_model blf_control blf_fault
+                                   PRIVATE blf_topology yaml-cpp blf_warnings)
 
 # Fault injection on a link (latency, loss, outages, duplication, reordering): pure, seeded.
 add_library(blf_fault fault/fault_model.cpp)

@@ -1,11 +1,12 @@
 # What every executable shares: outputs; and for the DDS services, the service skeleton.
 add_library(blf_outputs common/outputs.cpp)
 target_include_directories(blf_outputs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(blf_outputs PUBLIC blf_sim nlohmann_json::nlohmann_json PRIVATE blf_warnings)
+target_link_libraries(blf_outputs PUBLIC blf_node nlohmann_json::nlohmann_json PRIVATE blf_warnings)
 
-add_library(blf_service common/service.cpp)
+add_library(blf_service common/service.cpp common/executor.cpp common/lockstep_executor.cpp
+                        common/realtime_executor.cpp)
 target_include_directories(blf_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(blf_service PUBLIC blf_bus blf_runtime blf_outputs blf_sim spdlog::spdlog
+target_link_libraries(blf_service PUBLIC blf_bus blf_runtime blf_outputs blf_node spdlog::spdlog
                                          CLI11::CLI11 PRIVATE blf_warnings)
 
 add_executable(blf_inprocess inprocess_runner/main.cpp)

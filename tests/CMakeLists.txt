@@ -13,7 +13,7 @@ add_executable(unit_tests
   unit/control/safety_filter_test.cpp unit/control/state_predictor_test.cpp
   unit/estimation/force_disturbance_observer_test.cpp
 )
-target_link_libraries(unit_tests PRIVATE blf_sim blf_scenario blf_mcap blf_rec_commands
+target_link_libraries(unit_tests PRIVATE blf_node blf_scenario blf_mcap blf_rec_commands
                                          GTest::gtest_main blf_warnings)
 target_compile_definitions(unit_tests PRIVATE
   BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
@@ -33,7 +33,7 @@ set_tests_properties(fuzz.blf_rec PROPERTIES LABELS fuzz TIMEOUT 180
 
 # Scenario tests: the paper's claims on S1-S3, flown in-process.
 add_executable(scenario_tests scenario/paper_scenarios_test.cpp)
-target_link_libraries(scenario_tests PRIVATE blf_sim GTest::gtest_main blf_warnings)
+target_link_libraries(scenario_tests PRIVATE blf_node GTest::gtest_main blf_warnings)
 target_compile_definitions(scenario_tests PRIVATE
   BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
 gtest_discover_tests(scenario_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS scenario)

@@ -48,17 +48,6 @@ const char* event_name(EventKind k) {
   return "unknown";
 }
 
-const char* topic_name(TopicId id) {
-  switch (id) {
-#define BLF_TOPIC_NAME(Type, Name) \
-  case TopicId::k##Type:           \
-    return Name;
-    BLF_FOR_EACH_TOPIC(BLF_TOPIC_NAME)
-#undef BLF_TOPIC_NAME
-  }
-  return "unknown";
-}
-
 std::unique_ptr<Participant> make_participant(Vendor vendor, const ParticipantOptions& options,
                                               EventHandler on_event) {
   if (vendor == Vendor::kFastDds) return make_fastdds_participant(options, std::move(on_event));

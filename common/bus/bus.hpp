@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "bus/qos.hpp"
+#include "bus/topics.hpp"
 #include "messages.hpp"
 
 namespace blf::bus {
@@ -56,24 +57,6 @@ struct Event {
 };
 // Called from middleware threads: must be thread-safe and must not block.
 using EventHandler = std::function<void(const Event&)>;
-
-enum class TopicId : int {
-#define BLF_TOPIC_ID(Type, Name) k##Type,
-  BLF_FOR_EACH_TOPIC(BLF_TOPIC_ID)
-#undef BLF_TOPIC_ID
-};
-const char* topic_name(TopicId id);
-
-template <class T>
-struct TopicOf;
-#define BLF_TOPIC_OF(Type, Name)                    \
-  template <>                                       \
-  struct TopicOf<msg::Type> {                       \
-    static constexpr TopicId id = TopicId::k##Type; \
-    static constexpr const char* name = Name;       \
-  };
-BLF_FOR_EACH_TOPIC(BLF_TOPIC_OF)
-#undef BLF_TOPIC_OF
 
 // Type-erased endpoints; `msg` points to the blf::msg struct of the endpoint's topic.
 class RawWriter {

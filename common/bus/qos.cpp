@@ -52,8 +52,9 @@ QosProfile qos_for(TopicId topic, TimingMode mode, const TopicRates& r) {
       q.reliable = true;
       break;
     case TopicId::kControllerDiagnostics:
+    case TopicId::kBarrierClearance:
       stream(r.position_hz);
-      q.reliable = true;  // for recording: nothing lost
+      q.reliable = true;  // diagnostics, for recording: nothing lost
       q.history_depth = kLockstepDepth;
       break;
     case TopicId::kNavigationGoal:

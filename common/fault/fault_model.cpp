@@ -42,19 +42,6 @@ std::uint64_t hash_string(const std::string& s) {
   return h;
 }
 
-const std::vector<LinkName>& fault_links() {
-  static const std::vector<LinkName> links = {
-      {"VehicleState", "plant_sim", "position_control"},
-      {"VehicleState", "plant_sim", "attitude_control"},
-      {"ObstacleTruth", "plant_sim", "perception"},
-      {"ObstacleTrack", "perception", "position_control"},
-      {"AttitudeSetpoint", "position_control", "attitude_control"},
-      {"ThrustTorque", "attitude_control", "mixer"},
-      {"RotorCommand", "mixer", "plant_sim"},
-  };
-  return links;
-}
-
 const LinkFaultSpec* find_link(const FaultConfig& c, const std::string& topic,
                                const std::string& reader) {
   const LinkFaultSpec* any = nullptr;

@@ -53,14 +53,6 @@ struct FaultConfig {
   std::vector<LinkFaultSpec> links;
 };
 
-// The topics a fault may act on and the services that read them (the NavigationGoal is durable
-// state, not a stream, and the recorder records the wire as it is).
-struct LinkName {
-  const char* topic;
-  const char* writer;
-  const char* reader;
-};
-const std::vector<LinkName>& fault_links();
 // The spec for (topic, reader), or nullptr. A spec naming the reader wins over one that does not.
 const LinkFaultSpec* find_link(const FaultConfig& c, const std::string& topic,
                                const std::string& reader);

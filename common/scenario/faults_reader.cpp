@@ -2,9 +2,25 @@
 
 #include <string>
 
+#include "node/topology.hpp"
+
 namespace blf::scenario_detail {
 
 namespace {
+
+// The links a fault may act on: every consumer of a stream in the manifest (idl/blf_msgs.idl).
+// The NavigationGoal is durable state, not a stream, and the recorder records the wire as it is.
+const std::vector<LinkDecl>& fault_links() {
+  static const std::vector<LinkDecl> links = [] {
+    std::vector<LinkDecl> out;
+    const Topology& t = Topology::standard();
+    for (LinkDecl& l : t.links()) {
+      if (t.topic(l.topic)->rate != topology::Rate::kOnce) out.push_back(std::move(l));
+    }
+    return out;
+  }();
+  return links;
+}
 
 constexpr double kMs = 1e-3;
 const Range kProbability = interval(0, false, 1, false);
@@ -49,7 +65,7 @@ fault::LinkFaultSpec read_link(const Value& v) {
   std::string writer;
   bool known_topic = false, known_reader = false;
   if (auto r = m.find("reader")) l.reader = r->string();
-  for (const fault::LinkName& n : fault::fault_links()) {
+  for (const LinkDecl& n : fault_links()) {
     if (l.topic != n.topic) continue;
     known_topic = true;
     writer = n.writer;
@@ -57,7 +73,7 @@ fault::LinkFaultSpec read_link(const Value& v) {
   }
   if (!known_topic) {
     std::string names;
-    for (const fault::LinkName& n : fault::fault_links()) {
+    for (const LinkDecl& n : fault_links()) {
       if (names.find(n.topic) == std::string::npos)
         names += std::string(names.empty() ? "" : ", ") + n.topic;
     }

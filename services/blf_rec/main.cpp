@@ -136,7 +136,7 @@ int replay(const ReplayOptions& o) {
         // Statuses replayed from the recording are older than this replay: not evidence.
         if (st.wall_time_ns >= replay_start_ns &&
             st.state >= static_cast<std::uint8_t>(svc::ServiceState::kReady)) {
-          not_ready.erase(svc::service_name(static_cast<svc::ServiceId>(st.service)));
+          not_ready.erase(Topology::standard().name_of(st.service));
         }
       }
       if (runtime::monotonic_ns() > until || runtime::stop_requested()) {

@@ -5,24 +5,6 @@
 
 namespace blf::svc {
 
-const char* service_name(ServiceId id) {
-  switch (id) {
-    case ServiceId::kPlantSim:
-      return "plant_sim";
-    case ServiceId::kPerception:
-      return "perception";
-    case ServiceId::kPositionControl:
-      return "position_control";
-    case ServiceId::kAttitudeControl:
-      return "attitude_control";
-    case ServiceId::kMixer:
-      return "mixer";
-    case ServiceId::kRecorder:
-      return "recorder";
-  }
-  return "unknown";
-}
-
 void EventCounters::on_event(const bus::Event& e) {
   if (e.kind == bus::EventKind::kMatched) return;  // informational only
   // A writer coming alive (at discovery) is normal; losing one is what deserves a warning.
@@ -62,10 +44,20 @@ nlohmann::json EventCounters::to_json() const {
   return j;
 }
 
-Service::Service(ServiceId id, int argc, char** argv,
+Service::Service(const std::string& node_name, int argc, char** argv,
                  const std::function<void(CLI::App&)>& add_options)
-    : id_(id) {
-  spdlog::set_pattern(std::string("[%H:%M:%S.%e] [") + name() + "] [%l] %v");
+    : name_(node_name) {
+  spdlog::set_pattern(std::string("[%H:%M:%S.%e] [") + name_ + "] [%l] %v");
+  const Topology& topo = Topology::standard();
+  if (const NodeDecl* d = topo.node(name_)) {
+    id_ = d->id;
+  } else {
+    spdlog::error("'{}' is not a node of the manifest (idl/blf_msgs.idl)", name_);
+    exit_code_ = 2;
+    return;
+  }
+  expected_ = topo.flight_nodes();
+  std::string expect;
   CLI::App app{std::string("blfnav ") + name()};
   std::string scenario_file, vendor = "", mode = "lockstep", out = ".";
   std::vector<std::string> overrides;
@@ -80,6 +72,9 @@ Service::Service(ServiceId id, int argc, char** argv,
   app.add_option("--input-timeout", input_timeout_s_, "Lockstep: max wait for an input [s]")
       ->capture_default_str();
   app.add_flag("--recorded", recorded_, "The recorder runs: writers also wait for its readers");
+  app.add_option(
+      "--expect", expect,
+      "Comma list of the flight's services (default: every flight node of the manifest)");
   bool validate_only = false;
   app.add_flag("--validate", validate_only, "Load and check the scenario, then exit");
   if (add_options) add_options(app);
@@ -90,6 +85,18 @@ Service::Service(ServiceId id, int argc, char** argv,
     return;
   }
   try {
+    if (!expect.empty()) {
+      expected_.clear();
+      for (std::size_t b = 0; b <= expect.size();) {
+        const std::size_t e = std::min(expect.find(',', b), expect.size());
+        const std::string item = expect.substr(b, e - b);
+        if (!item.empty()) {
+          if (topo.node(item) == nullptr) throw ServiceError("--expect: no service '" + item + "'");
+          expected_.push_back(item);
+        }
+        b = e + 1;
+      }
+    }
     scenario_ = load_scenario(scenario_file, overrides);
     if (validate_only) {
       std::printf("%s: valid\n", scenario_file.c_str());
@@ -134,14 +141,15 @@ bus::QosProfile Service::qos(bus::TopicId topic) const {
   return bus::qos_for(topic, mode_, {r.plant_hz, r.attitude_hz, r.position_hz, r.perception_hz});
 }
 
-void Service::wait_for(const std::function<bool()>& matched, const std::string& what) {
+void Service::wait_for(const std::function<bool()>& matched, const std::string& what,
+                       const std::function<std::string()>& detail) {
   const std::int64_t deadline =
       runtime::monotonic_ns() + static_cast<std::int64_t>(input_timeout_s_ * 1e9);
   while (!matched()) {
     if (runtime::stop_requested()) throw ServiceError("stopped while waiting for " + what);
     if (runtime::monotonic_ns() > deadline) {
       throw ServiceError("timed out after " + std::to_string(input_timeout_s_) + " s waiting for " +
-                         what);
+                         what + (detail ? ": " + detail() : std::string()));
     }
     heartbeat(0);
     runtime::sleep_until_ns(runtime::monotonic_ns() + 5'000'000);
@@ -185,7 +193,7 @@ void Service::update_failsafe(FailsafeState state, double t_s) {
 void Service::publish_status() {
   msg::ServiceStatus st;
   st.vehicle_id = vehicle_id_;
-  st.service = static_cast<std::uint8_t>(id_);
+  st.service = id_;
   st.state = static_cast<std::uint8_t>(state_);
   st.timing_mode = static_cast<std::uint8_t>(mode_);
   st.vendor = static_cast<std::uint8_t>(vendor_);
@@ -200,7 +208,8 @@ void Service::publish_status() {
 bool Service::plant_finished() {
   msg::ServiceStatus st;
   while (status_reader_->take(st)) {
-    if (st.service == static_cast<std::uint8_t>(ServiceId::kPlantSim) &&
+    const NodeDecl* from = Topology::standard().node(st.service);
+    if (from != nullptr && from->role == topology::Role::kClock &&
         (st.state == static_cast<std::uint8_t>(ServiceState::kFinished) ||
          st.state == static_cast<std::uint8_t>(ServiceState::kFailed))) {
       plant_finished_ = true;
@@ -228,19 +237,6 @@ void Service::write_stats(nlohmann::json stats) const {
   stats["mode"] = lockstep() ? "lockstep" : "realtime";
   stats["dds_events"] = events_->to_json();
   std::ofstream(out_dir_ / (std::string(name()) + ".json")) << stats.dump(2) << '\n';
-}
-
-int run(Service& s, const std::function<nlohmann::json()>& body) {
-  try {
-    nlohmann::json stats = body();
-    s.set_state(ServiceState::kFinished);
-    s.write_stats(std::move(stats));
-    return 0;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    s.set_state(ServiceState::kFailed);
-    return 1;
-  }
 }
 
 }  // namespace blf::svc

@@ -1,7 +1,7 @@
 #pragma once
-// What every service has in common: command line, scenario, logger, DDS participant, status
-// publication, middleware event counting, readiness, and the lockstep "wait for the sample of
-// step k" helpers. A service's main.cpp wires its stage to its topics and nothing more.
+// What every process of a flight has in common: command line, scenario, logger, DDS participant,
+// status publication (ServiceStatus), middleware event counting and readiness. The nodes' loops
+// live in executor.hpp; the recorder and blf_rec use this directly.
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -18,22 +18,13 @@
 #include <vector>
 
 #include "bus/bus.hpp"
+#include "node/topology.hpp"
 #include "runtime/clock.hpp"
 #include "runtime/signals.hpp"
 #include "scenario/scenario.hpp"
 #include "sim/failsafe.hpp"
 
 namespace blf::svc {
-
-enum class ServiceId : std::uint8_t {
-  kPlantSim = 0,
-  kPerception = 1,
-  kPositionControl = 2,
-  kAttitudeControl = 3,
-  kMixer = 4,
-  kRecorder = 5,
-};
-const char* service_name(ServiceId id);
 
 enum class ServiceState : std::uint8_t {
   kStarting = 0,
@@ -72,15 +63,18 @@ class Service {
  public:
   // Parses the command line (add_options adds service-specific ones), loads the scenario and
   // creates the participant. On bad input it logs why and sets exit_code() to 2.
-  Service(ServiceId id, int argc, char** argv,
+  // `name` is a node of the manifest (idl/blf_msgs.idl); its id goes out in ServiceStatus.
+  Service(const std::string& node_name, int argc, char** argv,
           const std::function<void(CLI::App&)>& add_options = {});
   ~Service();
 
   // False after --help or bad input; main then returns exit_code() (0 or 2).
   bool ok() const { return runnable_; }
   int exit_code() const { return exit_code_; }
-  ServiceId id() const { return id_; }
-  const char* name() const { return service_name(id_); }
+  std::uint8_t id() const { return id_; }
+  const char* name() const { return name_.c_str(); }
+  // The flight's processes (--expect; default: every flight node of the manifest).
+  const std::vector<std::string>& expected() const { return expected_; }
   const Scenario& scenario() const { return scenario_; }
   bus::TimingMode mode() const { return mode_; }
   bool lockstep() const { return mode_ == bus::TimingMode::kLockstep; }
@@ -105,7 +99,9 @@ class Service {
   }
 
   // Waits until `matched()` is true, polling; throws ServiceError naming `what` on timeout.
-  void wait_for(const std::function<bool()>& matched, const std::string& what);
+  // `detail`, if given, says what is still missing when it times out.
+  void wait_for(const std::function<bool()>& matched, const std::string& what,
+                const std::function<std::string()>& detail = {});
   // Publishes READY and creates <out>/ready/<name>, which the launcher waits for.
   void mark_ready();
   void set_state(ServiceState s);
@@ -126,7 +122,9 @@ class Service {
  private:
   void publish_status();
 
-  ServiceId id_;
+  std::string name_;
+  std::uint8_t id_ = 0;
+  std::vector<std::string> expected_;
   bool runnable_ = false;
   int exit_code_ = 0;
   Scenario scenario_;
@@ -152,44 +150,5 @@ class Service {
   std::uint64_t last_step_ = 0;
   std::int64_t last_heartbeat_ns_ = 0;
 };
-
-// Runs a service's body and ends it the same way for all: on success it publishes FINISHED and
-// writes the stats `body` returns, exit 0; on an error it logs it, publishes FAILED, exit 1.
-// The body's writers die with it, so a lockstep body calls linger() before it returns: a writer
-// deleted right after its last sample may not have delivered it.
-int run(Service& s, const std::function<nlohmann::json()>& body);
-
-// Lockstep: takes samples from `r` until the one stamped `step` (older ones are dropped).
-// Throws ServiceError if it does not arrive within the input timeout, or if a newer step
-// arrives first (a lost sample). Returns false if the service is asked to stop.
-// `each`, if given, sees every sample taken up to and including that step (a faulty link gets
-// them all).
-template <class T>
-bool take_step(Service& svc, bus::Reader<T>& r, std::uint64_t step, T& out, const char* what,
-               const std::function<void(const T&)>& each = {}) {
-  const std::int64_t deadline =
-      runtime::monotonic_ns() + static_cast<std::int64_t>(svc.input_timeout_s() * 1e9);
-  T m;
-  for (;;) {
-    // Data first: a sample already here is used even if the plant has just finished.
-    while (r.take(m)) {
-      if (each && m.stamp.sim_step <= step) each(m);
-      if (m.stamp.sim_step == step) {
-        out = m;
-        return true;
-      }
-      if (m.stamp.sim_step > step) {
-        throw ServiceError(std::string(what) + ": expected step " + std::to_string(step) +
-                           ", got " + std::to_string(m.stamp.sim_step) + " (sample lost)");
-      }
-    }
-    if (runtime::stop_requested() || svc.plant_finished()) return false;
-    if (runtime::monotonic_ns() > deadline) {
-      throw ServiceError(std::string("no ") + what + " for step " + std::to_string(step) +
-                         " within " + std::to_string(svc.input_timeout_s()) + " s");
-    }
-    r.wait(std::chrono::milliseconds(20));
-  }
-}
 
 }  // namespace blf::svc

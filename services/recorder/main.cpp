@@ -96,11 +96,12 @@ void count(Channel& c, const std::optional<std::pair<std::uint64_t, std::uint64_
 int main(int argc, char** argv) {
   std::string file, compression = "zstd", only;
   int flush_ms = 200;
-  svc::Service s(svc::ServiceId::kRecorder, argc, argv, [&](CLI::App& app) {
+  svc::Service s("recorder", argc, argv, [&](CLI::App& app) {
     app.add_option("--file", file, "MCAP file (default: <out>/recording.mcap)");
     app.add_option("--compression", compression, "zstd or none")->capture_default_str();
     app.add_option("--topics", only, "Comma list of topics to record (default: all)");
-    app.add_option("--flush-ms", flush_ms, "Close the open chunk and flush it to the file this often [ms]")
+    app.add_option("--flush-ms", flush_ms,
+                   "Close the open chunk and flush it to the file this often [ms]")
         ->capture_default_str()
         ->check(CLI::Range(10, 10000));
   });
@@ -135,14 +136,23 @@ int main(int argc, char** argv) {
     BLF_FOR_EACH_TOPIC_TYPE_NAME(BLF_RECORD_TOPIC)
 #undef BLF_RECORD_TOPIC
     if (channels.empty()) throw svc::ServiceError("--topics: no known topic in '" + only + "'");
+    // Topics with a named writer among the flight's services (the manifest, idl/blf_msgs.idl);
+    // one any node may write (a monitor's) is recorded when it appears.
+    const Topology& topo = Topology::standard();
+    auto has_writer = [&](const std::string& topic) {
+      const TopicDecl* d = topo.topic(topic);
+      const auto& running = s.expected();
+      return d != nullptr && d->writer != "*" &&
+             std::find(running.begin(), running.end(), d->writer) != running.end();
+    };
     s.wait_for(
         [&] {
           for (const auto& c : channels) {
-            if (c.reader->matched_writers() == 0) return false;
+            if (has_writer(c.name) && c.reader->matched_writers() == 0) return false;
           }
           return true;
         },
-        "a writer on every topic");
+        "a writer on every topic the flight's services write");
     s.mark_ready();
 
     const std::int64_t start = runtime::monotonic_ns();

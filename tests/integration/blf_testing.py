@@ -3,9 +3,17 @@ and a fresh DDS domain per launch."""
 import csv
 import os
 import pathlib
+import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = pathlib.Path(os.environ.get("BLF_BIN_DIR", ROOT / "build" / "services"))
+sys.path.insert(0, str(ROOT / "idl"))
+import gen_bindings  # noqa: E402  (the manifest reader of idl/blf_msgs.idl)
+
+# The topology manifest of idl/blf_msgs.idl: every topic, and the flight's services.
+MANIFEST = gen_bindings.topology(ROOT / "idl" / "blf_msgs.idl")
+TOPICS = [t["name"] for t in MANIFEST["topics"]]
+SERVICES = [n["name"] for n in MANIFEST["nodes"] if n["role"] != "tool"]
 
 _launches = [0]
 

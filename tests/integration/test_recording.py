@@ -16,8 +16,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = pathlib.Path(os.environ.get("BLF_BIN_DIR", ROOT / "build" / "services"))
 S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
 DOMAIN_BASE = int(os.environ.get("BLF_TEST_DOMAIN_BASE", "60")) + 20
-TOPICS = ["VehicleState", "ObstacleTruth", "ObstacleTrack", "NavigationGoal", "AttitudeSetpoint",
-          "ThrustTorque", "RotorCommand", "ControllerDiagnostics", "ServiceStatus"]
+from blf_testing import TOPICS  # noqa: E402  (the manifest's, idl/blf_msgs.idl)
 
 
 

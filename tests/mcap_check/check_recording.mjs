@@ -43,7 +43,10 @@ import { MessageReader, MessageWriter } from "@foxglove/omgidl-serialization";
 
 const HERE = path.dirname(fileURLToPath(import.meta.url));
 const TOPICS = ["VehicleState", "ObstacleTruth", "ObstacleTrack", "NavigationGoal",
-  "AttitudeSetpoint", "ThrustTorque", "RotorCommand", "ControllerDiagnostics", "ServiceStatus"];
+  "AttitudeSetpoint", "ThrustTorque", "RotorCommand", "ControllerDiagnostics", "BarrierClearance",
+  "ServiceStatus"];
+// Written only by a monitor node (idl/blf_msgs.idl, writer=*): empty in a flight without one.
+const MONITOR_TOPICS = new Set(["BarrierClearance"]);
 // docs/qos.md: state topics are transient-local in both modes, streams volatile.
 const TRANSIENT_LOCAL = new Set(["NavigationGoal", "ServiceStatus"]);
 const QOS_KEYS = ["reliability", "history", "durability"];
@@ -535,7 +538,7 @@ async function main() {
         t.recorder_recorded = rec?.recorded ?? null;
         t.recorder_received = rec?.received ?? null;
         t.encapsulation = [...st.encapsulation];
-        f.check(st.read > 0, "counts", `${topic}: no messages`);
+        f.check(st.read > 0 || MONITOR_TOPICS.has(topic), "counts", `${topic}: no messages`);
         f.check(inStats !== undefined && inStats === BigInt(st.read), "counts", `${topic}: read ${st.read}, Statistics says ${inStats}`);
         if (stream !== undefined) f.check(t.stream_reader === st.read, "counts", `${topic}: indexed reader read ${st.read}, stream reader ${t.stream_reader}`);
         f.check(rec !== undefined, "counts", `${topic}: not in the recorder's counts (${opts.counts})`);

@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "control/chance_radius.hpp"
+#include "node/closed_loop.hpp"
 #include "scenario/scenario.hpp"
-#include "sim/closed_loop.hpp"
 
 namespace blf {
 namespace {

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "node/closed_loop.hpp"
 #include "scenario/scenario.hpp"
-#include "sim/closed_loop.hpp"
 #include "sim/stages.hpp"
 
 namespace blf {

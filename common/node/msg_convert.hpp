@@ -4,8 +4,9 @@
 
 #include "messages.hpp"
 #include "model/quadrotor.hpp"
+#include "scenario/scenario.hpp"
 
-namespace blf::svc {
+namespace blf::node {
 
 inline Vec3 vec3(const std::array<double, 3>& a) {
   return {a[0], a[1], a[2]};
@@ -36,4 +37,16 @@ inline QuadState to_state(const msg::VehicleState& m) {
   return {vec3(m.position_m), vec3(m.velocity_m_s), vec3(m.euler_rad), vec3(m.body_rate_rad_s)};
 }
 
-}  // namespace blf::svc
+// What a consumer of VehicleState holds before its link delivers anything: the scenario's initial
+// state, stamped t = 0.
+inline msg::VehicleState initial_state_message(const Scenario& sc) {
+  msg::VehicleState m{};
+  m.stamp = {0, 0.0, 0, 0};
+  m.position_m = arr3(sc.initial_state.position_m);
+  m.velocity_m_s = arr3(sc.initial_state.velocity_m_s);
+  m.euler_rad = arr3(sc.initial_state.euler_rad);
+  m.body_rate_rad_s = arr3(sc.initial_state.body_rate_rad_s);
+  return m;
+}
+
+}  // namespace blf::node

@@ -1,0 +1,39 @@
+#include "node/closed_loop.hpp"
+
+#include "sim/report.hpp"
+
+namespace blf {
+
+ClosedLoopSimulation::ClosedLoopSimulation(const Scenario& s)
+    : plant_([this](const StepRecord& r) {
+        if (!on_step_) return;
+        StepRecord full = r;
+        full.position_terms = &position_.stage().terms();
+        full.fq_hat = position_.stage().fq_hat();
+        full.setpoint = &position_.stage().setpoint();
+        full.position = &position_.stage();
+        on_step_(full);
+      }),
+      executor_(s, {&plant_, &perception_, &position_, &attitude_, &mixer_}) {}
+
+void ClosedLoopSimulation::run(const std::function<void(const StepRecord&)>& on_step) {
+  on_step_ = on_step;
+  executor_.run();
+}
+
+void add_fault_reports(nlohmann::json& j, const ClosedLoopSimulation& sim) {
+  j["faults"] = nlohmann::json::object();
+  for (const LinkReport& r : sim.fault_report()) {
+    j["faults"][r.topic + ">" + r.reader] = fault_counters_to_json(r.counters);
+  }
+  j["failsafe"] = {{"position_control", failsafe_to_json(sim.position_failsafe())},
+                   {"attitude_control", failsafe_to_json(sim.attitude_failsafe())},
+                   {"mixer", failsafe_to_json(sim.mixer_failsafe())}};
+  long total = 0;
+  for (const auto* log :
+       {&sim.position_failsafe(), &sim.attitude_failsafe(), &sim.mixer_failsafe()})
+    total += log->activations();
+  j["failsafe_activations"] = total;
+}
+
+}  // namespace blf

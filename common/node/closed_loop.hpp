@@ -1,0 +1,48 @@
+#pragma once
+// The whole flight in one process: the five nodes of the system (common/nodes) on the in-process
+// executor. Each input passes through its link's faults; without faults every message is
+// delivered at the step it is sent.
+#include <functional>
+#include <vector>
+
+#include "node/inprocess_executor.hpp"
+#include "nodes/attitude_node.hpp"
+#include "nodes/mixer_node.hpp"
+#include "nodes/perception_node.hpp"
+#include "nodes/plant_node.hpp"
+#include "nodes/position_node.hpp"
+
+namespace blf {
+
+using node::LinkReport;
+
+class ClosedLoopSimulation {
+ public:
+  explicit ClosedLoopSimulation(const Scenario& scenario);
+
+  // Runs to the scenario's duration (or until divergence). `on_step` sees every plant step, with
+  // the position controller's terms.
+  void run(const std::function<void(const StepRecord&)>& on_step = {});
+
+  const RunMetrics& metrics() const { return plant_.metrics(); }
+  // Injected faults per faulty link, and the failsafe history of each consumer.
+  std::vector<LinkReport> fault_report() const { return executor_.fault_report(); }
+  const FailsafeLog& position_failsafe() const { return position_.stage().failsafe(); }
+  const PositionStage& position_stage() const { return position_.stage(); }
+  const FailsafeLog& attitude_failsafe() const { return attitude_.stage().failsafe(); }
+  const FailsafeLog& mixer_failsafe() const { return mixer_.stage().failsafe(); }
+
+ private:
+  std::function<void(const StepRecord&)> on_step_;
+  nodes::PlantNode plant_;
+  nodes::PerceptionNode perception_;
+  nodes::PositionNode position_;
+  nodes::AttitudeNode attitude_;
+  nodes::MixerNode mixer_;
+  node::InProcessExecutor executor_;
+};
+
+// The in-process run's "faults" and "failsafe" blocks of metrics.json.
+void add_fault_reports(nlohmann::json& j, const ClosedLoopSimulation& sim);
+
+}  // namespace blf

@@ -1,0 +1,168 @@
+#pragma once
+// A node's inputs through their scenario faults (common/fault, docs/faults.md), shared by every
+// executor so that in-process and distributed runs deliver the same samples at the same steps.
+// Lockstep: a sample is sent at the simulated time of its step, with the step as its sequence
+// number. Real time: it is sent when it arrives, with its writer's sequence number, and
+// delivered on the wall clock. Outage windows are in simulated time in both modes.
+#include <array>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "fault/faulty_input.hpp"
+#include "node/node.hpp"
+
+namespace blf::node {
+
+inline double plant_step_time(std::uint64_t step, double plant_hz) {
+  return static_cast<double>(step) / plant_hz;  // as step_time() of sim/stages.hpp
+}
+
+class InputLink {
+ public:
+  explicit InputLink(InputSpec spec) : spec_(spec) {}
+  virtual ~InputLink() = default;
+  const InputSpec& spec() const { return spec_; }
+  // Adds every sample due by `now_ns` to `in`; returns how many.
+  virtual int deliver(std::int64_t now_ns, Inbox& in) = 0;
+  virtual const fault::FaultChannel* channel() const = 0;
+  const msg::Provenance* last_delivered() const { return have_ ? &last_ : nullptr; }
+
+ protected:
+  void delivered(const msg::Provenance& p) {
+    last_ = p;
+    have_ = true;
+  }
+
+ private:
+  InputSpec spec_;
+  msg::Provenance last_{};
+  bool have_ = false;
+};
+
+template <class T>
+class TypedInputLink : public InputLink {
+ public:
+  TypedInputLink(InputSpec spec, const Scenario& s, const std::string& reader)
+      : InputLink(spec),
+        in_(fault::find_link(s.faults, bus::TopicOf<T>::name, reader), s.faults.seed,
+            std::string(bus::TopicOf<T>::name) + ">" + reader) {}
+  // `key` tells the instances of a keyed topic apart (the obstacle's scenario index).
+  void push(const T& m, std::uint32_t key, std::int64_t sent_ns, double plant_hz, bool lockstep) {
+    const double t = plant_step_time(m.stamp.sim_step, plant_hz);
+    in_.push(m, lockstep ? fault::to_ns(t) : sent_ns, t, key,
+             lockstep ? m.stamp.sim_step : m.stamp.writer_seq);
+  }
+  int deliver(std::int64_t now_ns, Inbox& in) override {
+    return in_.deliver(now_ns, [&](const T& m) {
+      delivered(m.stamp);
+      in.add(m);
+    });
+  }
+  const fault::FaultChannel* channel() const override { return in_.channel(); }
+
+ private:
+  fault::FaultyInput<T> in_;
+};
+
+// The obstacle_id -> scenario index map of keyed inputs.
+inline std::map<std::uint32_t, std::uint32_t> obstacle_index(const Scenario& s) {
+  std::map<std::uint32_t, std::uint32_t> m;
+  for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
+    m[static_cast<std::uint32_t>(s.obstacles[i].id)] = static_cast<std::uint32_t>(i);
+  }
+  return m;
+}
+
+// One node with its input links, inbox and outbox.
+class NodeLinks {
+ public:
+  NodeLinks(Node& node, const Scenario& s)
+      : node_(node), plant_hz_(s.rates.plant_hz), index_(obstacle_index(s)) {
+    for (const InputSpec& in : node.spec().inputs) {
+      if (in.mission) continue;
+      bus::with_topic_type(in.topic, [&](const auto* type) {
+        using T = std::remove_cv_t<std::remove_pointer_t<decltype(type)>>;
+        if constexpr (requires(const T& m) { m.stamp.sim_step; }) {
+          slot(in.topic) = links_.size();
+          links_.push_back(std::make_unique<TypedInputLink<T>>(in, s, node.spec().name));
+        } else {
+          throw std::invalid_argument(node.spec().name + ": input " + bus::topic_name(in.topic) +
+                                      " has no stamp");
+        }
+      });
+    }
+  }
+
+  Node& node() { return node_; }
+  const NodeSpec& spec() const { return node_.spec(); }
+  // The scenario index of a keyed sample, or -1 for an obstacle the scenario does not have.
+  template <class T>
+  long instance(const T& m) const {
+    if constexpr (requires { m.obstacle_id; }) {
+      const auto it = index_.find(m.obstacle_id);
+      return it == index_.end() ? -1 : static_cast<long>(it->second);
+    } else {
+      return 0;
+    }
+  }
+  // A sample of an input, into its link; one of an unknown obstacle is ignored.
+  template <class T>
+  void push(const T& m, std::int64_t sent_ns, bool lockstep) {
+    const long key = instance(m);
+    const std::size_t i = slot(bus::TopicOf<T>::id);
+    if (key < 0 || i == kNone) return;
+    static_cast<TypedInputLink<T>&>(*links_[i])
+        .push(m, static_cast<std::uint32_t>(key), sent_ns, plant_hz_, lockstep);
+  }
+  // A durable input, for the first step.
+  template <class T>
+  void give_mission(const T& m) {
+    inbox_.add(m);
+  }
+  // Moves what the links deliver by `now_ns` into the inbox.
+  void deliver(std::int64_t now_ns) {
+    for (auto& l : links_) l->deliver(now_ns, inbox_);
+  }
+  // Runs the node on the inbox, then empties it. Returns step()'s value; the outputs are in
+  // outbox() until the caller clears it.
+  bool step(const StepContext& ctx) {
+    const bool more = node_.step(ctx, inbox_, outbox_);
+    inbox_.clear();
+    return more;
+  }
+  bool run(const StepContext& ctx, std::int64_t now_ns) {
+    deliver(now_ns);
+    return step(ctx);
+  }
+  // The newest sample of `topic` delivered so far (its stamp), if any: input ages in real time.
+  const msg::Provenance* last_delivered(bus::TopicId topic) const {
+    const std::size_t i = slot(topic);
+    return i == kNone ? nullptr : links_[i]->last_delivered();
+  }
+  Outbox& outbox() { return outbox_; }
+  const std::vector<std::unique_ptr<InputLink>>& links() const { return links_; }
+
+ private:
+  static constexpr std::size_t kNone = ~std::size_t{0};
+  std::size_t& slot(bus::TopicId t) { return slots_[static_cast<std::size_t>(t)]; }
+  std::size_t slot(bus::TopicId t) const { return slots_[static_cast<std::size_t>(t)]; }
+
+  Node& node_;
+  double plant_hz_;
+  std::map<std::uint32_t, std::uint32_t> index_;
+  std::vector<std::unique_ptr<InputLink>> links_;
+  std::array<std::size_t, 64> slots_ = filled();
+  Inbox inbox_;
+  Outbox outbox_;
+
+  static std::array<std::size_t, 64> filled() {
+    std::array<std::size_t, 64> a{};
+    a.fill(kNone);
+    return a;
+  }
+};
+
+}  // namespace blf::node

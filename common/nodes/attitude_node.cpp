@@ -1,0 +1,50 @@
+#include "nodes/attitude_node.hpp"
+
+#include "node/msg_convert.hpp"
+#include "sim/report.hpp"
+
+namespace blf::nodes {
+
+void AttitudeNode::configure(const Scenario& s) {
+  stage_.emplace(s);
+  const LoopDivisors div = loop_divisors(s.rates);
+  // Real time: each VehicleState of an attitude step triggers one update, so sense-to-actuate is
+  // the chain's transport latency rather than a timer's phase (as PX4 runs attitude control on
+  // each new attitude).
+  spec_ = {"attitude_control",
+           node::Trigger::kOnInput,
+           div.attitude,
+           s.rates.attitude_hz,
+           0.0,
+           {{bus::TopicId::kVehicleState, div.attitude, false, false},
+            {bus::TopicId::kAttitudeSetpoint, div.position, false, false}},
+           {bus::TopicId::kThrustTorque}};
+  held_ = node::initial_state_message(s);
+}
+
+bool AttitudeNode::step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox& out) {
+  for (const msg::VehicleState& m : in.get<msg::VehicleState>()) held_ = m;
+  for (const msg::AttitudeSetpoint& m : in.get<msg::AttitudeSetpoint>()) {
+    sp_held_ = m;
+    sp_.thrust_N = m.thrust_N;
+    sp_.euler_rad = node::vec3(m.euler_rad);
+    have_sp_ = true;
+  }
+  const Wrench w = stage_->update(ctx.t_s, have_sp_ ? &sp_ : nullptr, sp_held_.stamp.sim_time_s,
+                                  node::to_state(held_));
+  msg::ThrustTorque tt{};
+  tt.vehicle_id = ctx.vehicle_id;
+  tt.stamp = held_.stamp;
+  tt.stamp.sim_step = ctx.step;
+  tt.stamp.writer_seq = seq_++;
+  tt.thrust_N = w.thrust_N;
+  tt.torque_N_m = node::arr3(w.torque_N_m);
+  out.publish(tt);
+  return true;
+}
+
+nlohmann::json AttitudeNode::report() const {
+  return {{"published", seq_}, {"failsafe", failsafe_to_json(stage_->failsafe())}};
+}
+
+}  // namespace blf::nodes

@@ -1,0 +1,44 @@
+#include "nodes/perception_node.hpp"
+
+#include "node/msg_convert.hpp"
+
+namespace blf::nodes {
+
+void PerceptionNode::configure(const Scenario& s) {
+  s_ = &s;
+  stage_.emplace(s);
+  const LoopDivisors div = loop_divisors(s.rates);
+  spec_ = {"perception", node::Trigger::kPeriodic,      div.perception, s.rates.perception_hz, 0.0,
+           {},           {bus::TopicId::kObstacleTrack}};
+  if (!s.obstacles.empty()) {
+    spec_.inputs.push_back({bus::TopicId::kObstacleTruth, div.perception, true, false});
+  }
+  for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
+    index_[static_cast<std::uint32_t>(s.obstacles[i].id)] = i;
+  }
+  measured_wall_ns_.assign(s.obstacles.size(), 0);
+}
+
+bool PerceptionNode::step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox& out) {
+  for (const msg::ObstacleTruth& m : in.get<msg::ObstacleTruth>()) {
+    const std::size_t i = index_.at(m.obstacle_id);
+    stage_->measure(i, m.stamp.sim_time_s, {node::vec3(m.position_m), node::vec3(m.velocity_m_s)});
+    measured_wall_ns_[i] = m.stamp.state_wall_time_ns;
+  }
+  msg::ObstacleTrack tr{};
+  tr.vehicle_id = ctx.vehicle_id;
+  tr.vehicle_position_cov_m2 = node::arr9(stage_->vehicle_position_cov());
+  const std::vector<TrackEstimate>& tracks = stage_->tracks();
+  for (std::size_t i = 0; i < tracks.size(); ++i) {
+    tr.obstacle_id = static_cast<std::uint32_t>(s_->obstacles[i].id);
+    tr.stamp = {ctx.step, tracks[i].stamp_s, measured_wall_ns_[i], seq_++};
+    tr.position_m = node::arr3(tracks[i].position_m);
+    tr.velocity_m_s = node::arr3(tracks[i].velocity_m_s);
+    tr.position_cov_m2 = node::arr9(tracks[i].position_cov_m2);
+    tr.velocity_cov_m2_s2 = node::arr9(tracks[i].velocity_cov_m2_s2);
+    out.publish(tr);
+  }
+  return true;
+}
+
+}  // namespace blf::nodes

@@ -1,0 +1,83 @@
+#include "nodes/plant_node.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "node/msg_convert.hpp"
+
+namespace blf::nodes {
+
+void PlantNode::configure(const Scenario& s) {
+  if (s.goal.waypoints_m.size() > 16) throw std::invalid_argument("at most 16 waypoints");
+  s_ = &s;
+  plant_.emplace(s);
+  metrics_.emplace(make_metrics(s));
+  div_ = loop_divisors(s.rates);
+  steps_ = std::llround(s.duration_s * s.rates.plant_hz);
+  spec_ = {
+      "plant_sim",
+      node::Trigger::kClock,
+      1,
+      s.rates.plant_hz,
+      0.0,
+      {{bus::TopicId::kRotorCommand, div_.attitude, false, false}},
+      {bus::TopicId::kVehicleState, bus::TopicId::kObstacleTruth, bus::TopicId::kNavigationGoal}};
+}
+
+void PlantNode::mission(const node::StepContext& ctx, node::Outbox& out) {
+  msg::NavigationGoal g{};
+  g.vehicle_id = ctx.vehicle_id;
+  g.waypoint_count = static_cast<std::uint32_t>(s_->goal.waypoints_m.size());
+  for (std::size_t i = 0; i < s_->goal.waypoints_m.size(); ++i) {
+    for (int c = 0; c < 3; ++c)
+      g.waypoints_m[3 * i + static_cast<std::size_t>(c)] = s_->goal.waypoints_m[i][c];
+  }
+  g.waypoint_tolerance_m = s_->goal.waypoint_tolerance_m;
+  g.yaw_rad = s_->goal.yaw_rad;
+  out.publish(g);
+}
+
+void PlantNode::emit(const node::StepContext& ctx, node::Outbox& out) {
+  const auto k = static_cast<long long>(ctx.step);
+  truth_ = plant_->obstacle_truth(ctx.t_s);
+  if (k != steps_ && k % div_.perception == 0) {
+    msg::ObstacleTruth ot{};
+    for (std::size_t i = 0; i < truth_.size(); ++i) {
+      ot.obstacle_id = static_cast<std::uint32_t>(s_->obstacles[i].id);
+      ot.stamp = {ctx.step, ctx.t_s, ctx.wall_ns, truth_seq_++};
+      ot.position_m = node::arr3(truth_[i].position_m);
+      ot.velocity_m_s = node::arr3(truth_[i].velocity_m_s);
+      out.publish(ot);
+    }
+  }
+  const QuadState& x = plant_->state();
+  msg::VehicleState vs{};
+  vs.vehicle_id = ctx.vehicle_id;
+  vs.stamp = {ctx.step, ctx.t_s, ctx.wall_ns, ctx.step};
+  vs.position_m = node::arr3(x.position_m);
+  vs.velocity_m_s = node::arr3(x.velocity_m_s);
+  vs.euler_rad = node::arr3(x.euler_rad);
+  vs.body_rate_rad_s = node::arr3(x.body_rate_rad_s);
+  vs.rotor_speed_rad_s = node::arr4(plant_->rotor_speed());
+  out.publish(vs);
+}
+
+bool PlantNode::step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox&) {
+  for (const msg::RotorCommand& c : in.get<msg::RotorCommand>()) {
+    plant_->apply(node::vec4(c.rotor_speed_rad_s));
+  }
+  const double t = ctx.t_s;
+  const QuadState& x = plant_->state();
+  const bool ok =
+      metrics_->observe(t, x, plant_->rotor_speed(), obstacle_truth_for_metrics(*s_, truth_, t));
+  if (on_step_) {
+    std::vector<Vec3> positions;
+    for (const auto& o : truth_) positions.push_back(o.position_m);
+    on_step_({t, &x, plant_->rotor_speed(), std::move(positions)});
+  }
+  if (!ok || static_cast<long long>(ctx.step) == steps_) return false;
+  plant_->step(t, 1.0 / s_->rates.plant_hz);
+  return true;
+}
+
+}  // namespace blf::nodes

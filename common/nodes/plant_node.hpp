@@ -1,0 +1,43 @@
+#pragma once
+// plant_sim as the clock node: the quadrotor (1)-(3) and the obstacles. At each plant step k it
+// emits VehicleState(k) and, at perception steps, ObstacleTruth(k); step(k) applies the
+// RotorCommand delivered for step k, observes the truth (metrics at every plant step), and
+// integrates to k + 1. The mission (NavigationGoal) goes out once, before the run.
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "node/node.hpp"
+#include "sim/step_record.hpp"
+
+namespace blf::nodes {
+
+class PlantNode : public node::Node {
+ public:
+  // `on_step` sees every observed plant step (the trajectory file).
+  explicit PlantNode(std::function<void(const StepRecord&)> on_step = {})
+      : on_step_(std::move(on_step)) {}
+  void configure(const Scenario& s) override;
+  const node::NodeSpec& spec() const override { return spec_; }
+  // The scenario's NavigationGoal.
+  void mission(const node::StepContext& ctx, node::Outbox& out) override;
+  void emit(const node::StepContext& ctx, node::Outbox& out) override;
+  bool step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox& out) override;
+  const RunMetrics& metrics() const { return metrics_->result(); }
+  const PlantStage& stage() const { return *plant_; }
+  // Plant steps of the run: the clock runs k = 0 .. steps().
+  long long steps() const { return steps_; }
+
+ private:
+  const Scenario* s_ = nullptr;
+  std::function<void(const StepRecord&)> on_step_;
+  node::NodeSpec spec_;
+  std::optional<PlantStage> plant_;
+  std::optional<MetricsAccumulator> metrics_;
+  LoopDivisors div_{1, 1, 1};
+  long long steps_ = 0;
+  std::vector<ObstacleSample> truth_;  // of the step emitted last
+  std::uint64_t truth_seq_ = 0;
+};
+
+}  // namespace blf::nodes

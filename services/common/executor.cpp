@@ -1,0 +1,188 @@
+#include "common/executor.hpp"
+
+#include <cmath>
+
+#include "node/inprocess_executor.hpp"
+#include "sim/report.hpp"
+
+namespace blf::svc {
+
+Ports::Ports(Service& s, const node::NodeSpec& spec) {
+  for (const node::InputSpec& in : spec.inputs) {
+    const std::size_t instances = in.per_obstacle ? s.scenario().obstacles.size() : 1;
+    bus::with_topic_type(in.topic, [&](const auto* type) {
+      using T = std::remove_cv_t<std::remove_pointer_t<decltype(type)>>;
+      inputs.push_back(std::make_unique<TypedInputPort<T>>(s, in, instances));
+    });
+  }
+  for (bus::TopicId out : spec.outputs) {
+    bus::with_topic_type(out, [&](const auto* type) {
+      using T = std::remove_cv_t<std::remove_pointer_t<decltype(type)>>;
+      outputs.push_back(std::make_unique<TypedOutputPort<T>>(s));
+    });
+  }
+}
+
+void Ports::write(node::Outbox& out) {
+  out.for_each([&](const auto& m) {
+    using T = std::decay_t<decltype(m)>;
+    for (auto& p : outputs) {
+      if (p->topic() == bus::TopicOf<T>::id) p->write(&m);
+    }
+  });
+  out.clear();
+}
+
+Executor::Executor(Service& s, node::Node& n)
+    : s_(s), node_(n), links_(n, s.scenario()), ports_(s, n.spec()), loop_(n.spec().rate_hz) {}
+
+node::StepContext Executor::context(std::uint64_t step, double t_s) const {
+  return {step, t_s, !s_.lockstep(), runtime::monotonic_ns(), s_.vehicle_id()};
+}
+
+std::uint64_t Executor::steps() const {
+  const Scenario& sc = s_.scenario();
+  return static_cast<std::uint64_t>(std::llround(sc.duration_s * sc.rates.plant_hz));
+}
+
+bool Executor::stopping() {
+  return runtime::stop_requested() || (!is_clock() && s_.plant_finished());
+}
+
+void Executor::publish(const node::StepContext& ctx) {
+  ports_.write(links_.outbox());
+  s_.update_failsafe(node_.failsafe_state(), ctx.t_s);
+  s_.heartbeat(ctx.step);
+  if (is_clock() && runtime::monotonic_ns() - last_progress_ns_ > 1'000'000'000) {
+    last_progress_ns_ = runtime::monotonic_ns();
+    spdlog::info("progress t = {:.2f} / {:.1f} s", ctx.t_s, s_.scenario().duration_s);
+  }
+}
+
+void Executor::start() {
+  const Topology& topo = Topology::standard();
+  const std::vector<std::string>& running = s_.expected();
+  const bool no_obstacles = s_.scenario().obstacles.empty();
+  const int rec = s_.recorder_readers();
+  auto writer_running = [&](bus::TopicId t) {
+    const TopicDecl* d = topo.topic(bus::topic_name(t));
+    return d->writer == "*" ||
+           std::find(running.begin(), running.end(), d->writer) != running.end();
+  };
+  auto readers_needed = [&](bus::TopicId t) {
+    return topo.readers_among(bus::topic_name(t), running) + rec;
+  };
+  auto keyed_per_obstacle = [](bus::TopicId t) {
+    return t == bus::TopicId::kObstacleTruth || t == bus::TopicId::kObstacleTrack;
+  };
+  if (is_clock()) {  // the mission goes out first: a controller is ready only once it has it
+    node_.mission(context(0, 0.0), links_.outbox());
+    ports_.write(links_.outbox());
+    std::map<std::string, bool> ready;
+    for (const std::string& n : running) {
+      if (n != s_.name()) ready[n] = false;
+    }
+    auto status = s_.reader<msg::ServiceStatus>();
+    auto missing = [&] {
+      std::string names;
+      for (const auto& [n, r] : ready) {
+        if (!r) names += (names.empty() ? "" : ",") + n;
+      }
+      return names;
+    };
+    s_.wait_for(
+        [&] {
+          msg::ServiceStatus st;
+          while (status->take(st)) {
+            const char* n = topo.name_of(st.service);
+            if (ready.count(n) && st.state >= static_cast<std::uint8_t>(ServiceState::kReady)) {
+              ready[n] = true;
+            }
+          }
+          return std::all_of(ready.begin(), ready.end(), [](const auto& e) { return e.second; });
+        },
+        "services to be ready", missing);
+  }
+  // Every peer must be matched from this side too (discovery is not symmetric in time), so that
+  // no consumer, and not the recorder, misses step 0.
+  auto unmatched = [&] {
+    std::string names;
+    auto add = [&](const std::string& n) { names += (names.empty() ? "" : ", ") + n; };
+    for (const auto& in : ports_.inputs) {
+      if (no_obstacles && keyed_per_obstacle(in->spec().topic)) continue;
+      if (writer_running(in->spec().topic) && in->matched_writers() < 1)
+        add(std::string(bus::topic_name(in->spec().topic)) + " (no writer)");
+    }
+    for (const auto& out : ports_.outputs) {
+      if (no_obstacles && keyed_per_obstacle(out->topic())) continue;
+      const int need = readers_needed(out->topic());
+      if (out->matched_readers() < need) {
+        add(std::string(bus::topic_name(out->topic())) + " (" +
+            std::to_string(out->matched_readers()) + " of " + std::to_string(need) + " readers)");
+      }
+    }
+    return names;
+  };
+  s_.wait_for([&] { return unmatched().empty(); }, "every reader and writer to match", unmatched);
+  for (const auto& in : ports_.inputs) {
+    if (!in->spec().mission) continue;
+    s_.wait_for([&] { return in->take_one(links_, 0, true, 0); },
+                std::string("the ") + bus::topic_name(in->spec().topic));
+  }
+  s_.mark_ready();
+  if (is_clock()) s_.set_state(ServiceState::kRunning);
+}
+
+nlohmann::json Executor::stats() const {
+  nlohmann::json j = node_.report();
+  j["loop"] = loop_.to_json();
+  for (auto& [k, v] : extra_.items()) j[k] = v;
+  for (const auto& l : links_.links()) {
+    if (l->channel() != nullptr) {
+      j["faults"][bus::topic_name(l->spec().topic)] =
+          fault_counters_to_json(l->channel()->counters());
+    }
+  }
+  return j;
+}
+
+int run_node(const std::string& name, node::Node& n, int argc, char** argv,
+             const NodeHooks& hooks) {
+  Service s(name, argc, argv, hooks.add_options);
+  if (!s.ok()) return s.exit_code();
+  try {
+    try {
+      n.configure(s.scenario());
+      node::check_against_topology(n.spec(), Topology::standard());
+    } catch (const std::invalid_argument& e) {
+      spdlog::error("{}", e.what());
+      s.set_state(ServiceState::kFailed);
+      return 2;
+    }
+    if (hooks.configured) hooks.configured(s);
+    std::unique_ptr<Executor> ex =
+        s.lockstep() ? make_lockstep_executor(s, n) : make_realtime_executor(s, n);
+    ex->start();
+    const std::int64_t start = runtime::monotonic_ns();
+    ex->run();
+    nlohmann::json stats = ex->stats();
+    stats["run_wall_time_s"] = static_cast<double>(runtime::monotonic_ns() - start) * 1e-9;
+    int code = hooks.finish ? hooks.finish(s, stats) : 0;
+    // A run the clock did not end is a failed run; a consumer stopped by the launcher at the
+    // end of the run has done its part.
+    const bool stopped = runtime::stop_requested() && n.spec().trigger == node::Trigger::kClock;
+    if (stopped) {
+      spdlog::warn("stopped by signal {}", runtime::stop_signal());
+      code = 1;
+    }
+    s.set_state(stopped ? ServiceState::kFailed : ServiceState::kFinished);
+    s.write_stats(std::move(stats));
+    return code;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    s.set_state(ServiceState::kFailed);
+    return 1;
+  }
+}
+
+}  // namespace blf::svc

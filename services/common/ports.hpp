@@ -1,0 +1,134 @@
+#pragma once
+// A node's inputs and outputs on the bus: one reader or writer per declared topic, type-erased
+// so that the executors (executor.hpp) handle every node alike. Samples go from a reader into
+// the node's fault links (node/node_links.hpp); outputs go from its outbox to the writers.
+#include <memory>
+#include <stdexcept>
+#include <vector>
+
+#include "common/service.hpp"
+#include "node/node_links.hpp"
+
+namespace blf::svc {
+
+class InputPort {
+ public:
+  InputPort(const node::InputSpec& spec, std::size_t instances)
+      : spec_(spec), newest_step_(instances, -1) {}
+  virtual ~InputPort() = default;
+  const node::InputSpec& spec() const { return spec_; }
+  virtual int matched_writers() const = 0;
+  virtual bool wait(std::chrono::nanoseconds timeout) = 0;
+  // Takes one sample into `links` (a mission sample: into its first step). False if none.
+  // Lockstep: a sample of a single-instance input newer than `step` means one was lost: throws.
+  virtual bool take_one(node::NodeLinks& links, std::int64_t now_ns, bool lockstep,
+                        std::uint64_t step) = 0;
+  // Takes every available sample; returns how many.
+  int take_all(node::NodeLinks& links, std::int64_t now_ns, bool lockstep, std::uint64_t step) {
+    int n = 0;
+    while (take_one(links, now_ns, lockstep, step)) ++n;
+    return n;
+  }
+  // Every instance's newest received sample is the one of `step`.
+  bool has_step(std::uint64_t step) const {
+    for (long long s : newest_step_) {
+      if (s != static_cast<long long>(step)) return false;
+    }
+    return true;
+  }
+  // Every instance has received a sample.
+  bool received_all() const {
+    for (long long s : newest_step_) {
+      if (s < 0) return false;
+    }
+    return true;
+  }
+  // The stamp of the newest sample received (any instance); valid once one was.
+  const msg::Provenance& newest() const { return newest_; }
+  bool received_any() const { return received_; }
+
+ protected:
+  void received(long instance, const msg::Provenance& p) {
+    newest_step_[static_cast<std::size_t>(instance)] = static_cast<long long>(p.sim_step);
+    newest_ = p;
+    received_ = true;
+  }
+  void received_mission() { received_ = true; }
+
+ private:
+  node::InputSpec spec_;
+  std::vector<long long> newest_step_;  // per instance; -1: none yet
+  msg::Provenance newest_{};
+  bool received_ = false;
+};
+
+template <class T>
+class TypedInputPort : public InputPort {
+ public:
+  TypedInputPort(Service& s, const node::InputSpec& spec, std::size_t instances)
+      : InputPort(spec, instances), r_(s.reader<T>()) {}
+  int matched_writers() const override { return r_->matched_writers(); }
+  bool wait(std::chrono::nanoseconds timeout) override { return r_->wait(timeout); }
+  bool take_one(node::NodeLinks& links, std::int64_t now_ns, bool lockstep,
+                std::uint64_t step) override {
+    T m;
+    if (!r_->take(m)) return false;
+    if constexpr (requires { m.stamp.sim_step; }) {
+      const long instance = links.instance(m);
+      if (instance < 0) return true;  // an obstacle this scenario does not have
+      if (lockstep && !spec().per_obstacle && m.stamp.sim_step > step) {
+        throw ServiceError(std::string(bus::TopicOf<T>::name) + ": expected step " +
+                           std::to_string(step) + ", got " + std::to_string(m.stamp.sim_step) +
+                           " (sample lost)");
+      }
+      received(instance, m.stamp);
+      links.push(m, now_ns, lockstep);
+    } else {
+      links.give_mission(m);
+      received_mission();
+    }
+    return true;
+  }
+
+ private:
+  std::unique_ptr<bus::Reader<T>> r_;
+};
+
+class OutputPort {
+ public:
+  explicit OutputPort(bus::TopicId topic) : topic_(topic) {}
+  virtual ~OutputPort() = default;
+  bus::TopicId topic() const { return topic_; }
+  virtual void write(const void* msg) = 0;
+  virtual int matched_readers() const = 0;
+  virtual bool wait_acknowledged(std::chrono::nanoseconds timeout) = 0;
+
+ private:
+  bus::TopicId topic_;
+};
+
+template <class T>
+class TypedOutputPort : public OutputPort {
+ public:
+  explicit TypedOutputPort(Service& s) : OutputPort(bus::TopicOf<T>::id), w_(s.writer<T>()) {}
+  void write(const void* msg) override { w_->write(*static_cast<const T*>(msg)); }
+  int matched_readers() const override { return w_->matched_readers(); }
+  bool wait_acknowledged(std::chrono::nanoseconds timeout) override {
+    return w_->wait_acknowledged(timeout);
+  }
+
+ private:
+  std::unique_ptr<bus::Writer<T>> w_;
+};
+
+// The ports of one node.
+struct Ports {
+  Ports(Service& s, const node::NodeSpec& spec);
+  // Writes the outbox, in the order published, and clears it.
+  void write(node::Outbox& out);
+
+  std::vector<std::unique_ptr<InputPort>> inputs;
+  std::vector<std::unique_ptr<OutputPort>> outputs;
+};
+
+}  // namespace blf::svc
