@@ -3,9 +3,11 @@
 
 Starts plant_sim, perception, position_control, attitude_control and mixer as separate
 processes on DDS (each on Fast DDS or Cyclone DDS, mixed allowed), pinned to loopback by the
-configs in deploy/dds/. Waits until every service reports ready, shows progress in simulated
-time, and stops everything when the plant finishes, when any service dies, or on Ctrl-C.
-Children are tracked by PID (and get SIGTERM if this launcher dies), so none is left behind.
+configs in deploy/dds/. The services come from the topology manifest in idl/blf_msgs.idl.
+Readiness, progress and failure come from ServiceStatus, followed by a blf_status child: it
+waits until every service reports READY, shows progress in simulated time, and stops everything
+when the plant finishes, when any service reports FAILED or dies, or on Ctrl-C. Children are
+tracked by PID (and get SIGTERM if this launcher dies), so none is left behind.
 
 Writes into the output folder: one <service>.log per service, each service's <service>.json,
 the plant's trajectory.csv, and metrics.json (plant metrics merged with every service's stats).
@@ -21,10 +23,17 @@ import pathlib
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-SERVICES = ["plant_sim", "perception", "position_control", "attitude_control", "mixer"]
+sys.path.insert(0, str(ROOT / "idl"))
+import gen_bindings  # noqa: E402  (reads the topology manifest of idl/blf_msgs.idl)
+
+MANIFEST = gen_bindings.topology(ROOT / "idl" / "blf_msgs.idl")
+SERVICES = [n["name"] for n in MANIFEST["nodes"] if n["role"] != "tool"]
+CLOCK = next(n["name"] for n in MANIFEST["nodes"] if n["role"] == "clock")
+READY_STATES = ("ready", "running", "finished")
 VENDORS = ["fastdds", "cyclonedds"]
 PR_SET_PDEATHSIG = 1
 
@@ -150,6 +159,43 @@ class Launcher:
         self.bin = pathlib.Path(args.bin_dir)
         self.out = pathlib.Path(args.out)
         self.env = dds_environment()
+        self.status = {}  # service -> its latest ServiceStatus (a dict, from blf_status)
+        self.status_lock = threading.Lock()
+        self.monitor = None
+
+    def start_monitor(self):
+        """blf_status on the plant's vendor: every ServiceStatus sample as a JSON line."""
+        exe = self.bin / "blf_status"
+        if not exe.exists():
+            sys.exit(f"launch: {exe} not found; build first (deploy/build.sh) or pass --bin-dir")
+        self.monitor = subprocess.Popen(
+            [str(exe), "--domain", str(self.a.domain), "--vendor", self.a.vendors[CLOCK]],
+            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=self.env, text=True,
+            preexec_fn=die_with_parent)
+        started = threading.Event()
+
+        def follow():
+            for line in self.monitor.stdout:
+                try:
+                    st = json.loads(line)
+                except ValueError:
+                    continue
+                if "monitor" in st:
+                    started.set()
+                elif st.get("service") in self.a.services:
+                    with self.status_lock:
+                        self.status[st["service"]] = st
+            started.set()
+        threading.Thread(target=follow, daemon=True).start()
+        # Its participant exists before any service starts (ServiceStatus is transient-local
+        # anyway); a monitor that cannot start is an error of its own.
+        started.wait(10.0)
+        if self.monitor.poll() is not None:
+            sys.exit(f"launch: blf_status exited with code {self.monitor.returncode}")
+
+    def state_of(self, name):
+        with self.status_lock:
+            return self.status.get(name, {}).get("state")
 
     def common_args(self, name):
         args = [str(self.bin / name), "--scenario", self.a.scenario, "--mode", self.a.mode,
@@ -157,8 +203,7 @@ class Launcher:
                 self.a.vendors[name], "--input-timeout", str(self.a.input_timeout)]
         for s in self.a.set:
             args += ["--set", s]
-        if name == "plant_sim":
-            args += ["--expect", ",".join(n for n in self.a.services if n != "plant_sim")]
+        args += ["--expect", ",".join(self.a.services)]
         if self.a.record and name != "recorder":
             args += ["--recorded"]
         if name == "recorder":
@@ -166,10 +211,10 @@ class Launcher:
         return args
 
     def validate(self):
-        exe = self.bin / "plant_sim"
+        exe = self.bin / CLOCK
         if not exe.exists():
             sys.exit(f"launch: {exe} not found; build first (deploy/build.sh) or pass --bin-dir")
-        r = subprocess.run(self.common_args("plant_sim") + ["--validate"], env=self.env,
+        r = subprocess.run(self.common_args(CLOCK) + ["--validate"], env=self.env,
                            capture_output=True, text=True)
         if r.returncode != 0:
             sys.stderr.write(r.stderr or r.stdout)
@@ -177,10 +222,11 @@ class Launcher:
 
     def start(self):
         self.started_at = time.time()
-        ready = self.out / "ready"
+        ready = self.out / "ready"  # the services' ready files, for tools without DDS
         ready.mkdir(parents=True, exist_ok=True)
         for f in ready.iterdir():
             f.unlink()
+        self.start_monitor()
         for name in self.a.only:
             self.spawn(name, "w")
         self.say("started " + ", ".join(f"{n} (pid {p.pid}, {self.a.vendors[n]})"
@@ -214,9 +260,13 @@ class Launcher:
     def wait_ready(self):
         deadline = time.monotonic() + self.a.ready_timeout
         while time.monotonic() < deadline and not self.interrupted:
-            missing = [n for n in self.a.services if not (self.out / "ready" / n).exists()]
+            missing = [n for n in self.a.services if self.state_of(n) not in READY_STATES]
             if not missing:
                 return 0
+            failed = [n for n in self.a.services if self.state_of(n) == "failed"]
+            if failed:
+                self.say(f"{failed[0]} reported FAILED before it was ready:\n{self.tail(failed[0])}")
+                return 4
             d = self.died()
             if d:
                 name, rc = d
@@ -225,7 +275,7 @@ class Launcher:
             time.sleep(0.05)
         if self.interrupted:
             return 130
-        missing = [n for n in self.a.services if not (self.out / "ready" / n).exists()]
+        missing = [n for n in self.a.services if self.state_of(n) not in READY_STATES]
         absent = [n for n in missing if n not in self.procs]
         waiting = [n for n in missing if n in self.procs]
         parts = []
@@ -237,17 +287,12 @@ class Launcher:
         return 3
 
     def progress(self):
-        try:
-            with open(self.out / "plant_sim.log", "rb") as f:
-                f.seek(0, 2)
-                f.seek(max(0, f.tell() - 400))
-                lines = f.read().decode(errors="replace").splitlines()
-        except OSError:
+        """The plant's progress in simulated time, from its ServiceStatus heartbeat (1 Hz)."""
+        with self.status_lock:
+            st = self.status.get(CLOCK)
+        if not st or st["state"] != "running":
             return None
-        for line in reversed(lines):
-            if "progress t = " in line:
-                return line.split("progress ")[1]
-        return None
+        return f"t = {st['last_sim_time_s']:.2f} / {st['run_duration_s']:.1f} s"
 
     def supervise(self):
         t0 = time.monotonic()
@@ -274,9 +319,13 @@ class Launcher:
                              f"{self.a.vendors[name]})")
                     item[3] = "restarted"
             restarting = {item[0] for item in restarts if item[3] == "dead"}
-            plant = self.procs.get("plant_sim")
+            plant = self.procs.get(CLOCK)
             if plant is not None and plant.poll() is not None:
                 return self.finish_after_plant(plant.returncode)
+            for name in self.procs:
+                if self.state_of(name) == "failed" and name not in restarting:
+                    self.say(f"{name} reported FAILED; stopping the run:\n{self.tail(name)}")
+                    return 4
             for name, p in self.procs.items():
                 rc = p.poll()
                 if rc is not None and rc != 0 and name not in restarting:
@@ -297,9 +346,9 @@ class Launcher:
         while time.monotonic() < deadline and any(p.poll() is None for p in self.procs.values()):
             time.sleep(0.05)
         bad = [(n, p.returncode) for n, p in self.procs.items()
-               if p.returncode is not None and p.returncode != 0 and n != "plant_sim"]
+               if p.returncode is not None and p.returncode != 0 and n != CLOCK]
         if rc not in (0, 1):
-            self.say(f"plant_sim failed with code {rc}:\n{self.tail('plant_sim')}")
+            self.say(f"{CLOCK} failed with code {rc}:\n{self.tail(CLOCK)}")
             return 4
         for n, c in bad:
             self.say(f"{n} exited with code {c}:\n{self.tail(n)}")
@@ -319,6 +368,13 @@ class Launcher:
                 p.wait()
         for log in self.logs.values():
             log.close()
+        if self.monitor is not None and self.monitor.poll() is None:
+            self.monitor.send_signal(signal.SIGTERM)
+            try:
+                self.monitor.wait(timeout=5.0)
+            except subprocess.TimeoutExpired:
+                self.monitor.kill()
+                self.monitor.wait()
         self.check_shm()
 
     def check_shm(self):

@@ -30,3 +30,9 @@ target_link_libraries(blf_rec_commands PUBLIC blf_mcap blf_msgs PRIVATE blf_warn
 add_executable(blf_rec blf_rec/main.cpp)
 target_link_libraries(blf_rec PRIVATE blf_rec_commands blf_service blf_mcap CLI11::CLI11
                                       blf_warnings)
+
+# Follows ServiceStatus and prints it as JSON lines: what the launcher reads for readiness,
+# progress and failure.
+add_executable(blf_status blf_status/main.cpp)
+target_link_libraries(blf_status PRIVATE blf_bus blf_topology blf_runtime blf_sim CLI11::CLI11
+                                         nlohmann_json::nlohmann_json blf_warnings)

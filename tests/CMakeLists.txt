@@ -1,17 +1,19 @@
 include(GoogleTest)
 
-# Unit tests of the pure library and the scenario loader.
+# Unit tests, one folder per library folder (common/<dir> -> unit/<dir>; blf_rec: services/).
 add_executable(unit_tests
-  unit/scenario_test.cpp
-  unit/model_test.cpp unit/mixer_test.cpp unit/attitude_test.cpp unit/control_misc_test.cpp
-  unit/blf_identity_test.cpp
-  unit/estimation_test.cpp
-  unit/mcap_test.cpp
-  unit/fault_test.cpp
-  unit/blf_rec_test.cpp
+  unit/model/model_test.cpp
+  unit/control/mixer_test.cpp unit/control/attitude_test.cpp unit/control/control_misc_test.cpp
+  unit/control/blf_identity_test.cpp
   unit/control/thrust_set_test.cpp unit/control/halfspace_projection_test.cpp
   unit/control/safety_filter_test.cpp unit/control/state_predictor_test.cpp
-  unit/estimation/force_disturbance_observer_test.cpp
+  unit/estimation/cv_kalman_test.cpp unit/estimation/force_disturbance_observer_test.cpp
+  unit/scenario/scenario_test.cpp
+  unit/fault/fault_model_test.cpp
+  unit/mcap/mcap_test.cpp
+  unit/node/topology_test.cpp unit/node/node_links_test.cpp unit/node/inprocess_executor_test.cpp
+  unit/nodes/nodes_test.cpp
+  unit/blf_rec/commands_test.cpp
 )
 target_link_libraries(unit_tests PRIVATE blf_node blf_scenario blf_mcap blf_rec_commands
                                          GTest::gtest_main blf_warnings)

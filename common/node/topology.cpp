@@ -33,12 +33,17 @@ const Topology& Topology::standard() {
   return t;
 }
 
-void Topology::add_node(NodeDecl n) {
+void Topology::add_node(NodeDecl n, const std::vector<std::string>& reads) {
   if (node(n.name) != nullptr || node(n.id) != nullptr) {
     throw std::invalid_argument("topology: node '" + n.name + "' or id " + std::to_string(n.id) +
                                 " declared twice");
   }
+  for (const std::string& t : reads) {
+    if (topic(t) == nullptr) throw std::invalid_argument("topology: no topic '" + t + "'");
+  }
+  const std::string name = n.name;
   nodes_.push_back(std::move(n));
+  for (const std::string& t : reads) add_reader(t, name);
 }
 
 void Topology::add_topic(TopicDecl t) {

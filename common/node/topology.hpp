@@ -36,7 +36,9 @@ class Topology {
   // The manifest of idl/blf_msgs.idl.
   static const Topology& standard();
 
-  void add_node(NodeDecl n);  // throws std::invalid_argument on a repeated name or id
+  // Throws std::invalid_argument on a repeated name or id, or an unknown topic in `reads`: the
+  // node, and the topics it reads (its writes are the topics whose writer is "*" or it).
+  void add_node(NodeDecl n, const std::vector<std::string>& reads = {});
   void add_topic(TopicDecl t);
   // Adds `node` to the readers of `topic` (which must exist).
   void add_reader(const std::string& topic, const std::string& node);

@@ -200,6 +200,8 @@ void Service::publish_status() {
   st.failsafe = static_cast<std::uint8_t>(failsafe_);
   st.heartbeat = heartbeat_++;
   st.last_sim_step = last_step_;
+  st.last_sim_time_s = static_cast<double>(last_step_) / scenario_.rates.plant_hz;
+  st.run_duration_s = scenario_.duration_s;
   st.wall_time_ns = runtime::monotonic_ns();
   last_heartbeat_ns_ = st.wall_time_ns;
   status_writer_->write(st);

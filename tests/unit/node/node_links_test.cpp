@@ -1,0 +1,70 @@
+// A node's inputs through their faults, as every executor uses them.
+#include "node/node_links.hpp"
+
+#include <gtest/gtest.h>
+
+#include "nodes/mixer_node.hpp"
+#include "scenario/scenario.hpp"
+
+namespace blf {
+namespace {
+
+const std::string kDir = BLF_SCENARIO_DIR;
+
+msg::ThrustTorque at_step(std::uint64_t k) {
+  msg::ThrustTorque m{};
+  m.stamp = {k, static_cast<double>(k) * 1e-3, 0, k};
+  m.thrust_N = static_cast<double>(k);
+  return m;
+}
+
+TEST(Outbox, KeepsThePublicationOrderAcrossTopics) {
+  node::Outbox out;
+  msg::VehicleState vs{};
+  msg::ObstacleTruth ot{};
+  out.publish(ot);
+  out.publish(vs);
+  out.publish(ot);
+  std::vector<bus::TopicId> order;
+  out.for_each(
+      [&](const auto& m) { order.push_back(bus::TopicOf<std::decay_t<decltype(m)>>::id); });
+  EXPECT_EQ(order,
+            (std::vector<bus::TopicId>{bus::TopicId::kObstacleTruth, bus::TopicId::kVehicleState,
+                                       bus::TopicId::kObstacleTruth}));
+  out.clear();
+  EXPECT_TRUE(out.empty());
+}
+
+TEST(NodeLinks, WithoutFaultsASampleIsDeliveredAtItsStep) {
+  const Scenario s = load_scenario(kDir + "/s1_stationary.yaml", {"duration_s=1"});
+  nodes::MixerNode mixer;
+  mixer.configure(s);
+  node::NodeLinks links(mixer, s);
+  links.push(at_step(4), 0, true);
+  links.deliver(fault::to_ns(0.003));
+  EXPECT_EQ(links.last_delivered(bus::TopicId::kThrustTorque), nullptr);  // not yet
+  links.deliver(fault::to_ns(0.004));
+  ASSERT_NE(links.last_delivered(bus::TopicId::kThrustTorque), nullptr);
+  EXPECT_EQ(links.last_delivered(bus::TopicId::kThrustTorque)->sim_step, 4u);
+}
+
+TEST(NodeLinks, ALockstepLatencyLandsExactlyThatManyStepsLater) {
+  const Scenario s =
+      load_scenario(kDir + "/s1_stationary.yaml", {"duration_s=1",
+                                                   "faults.links=[{topic: ThrustTorque, "
+                                                   "reader: mixer, latency_ms: 3}]"});
+  nodes::MixerNode mixer;
+  mixer.configure(s);
+  node::NodeLinks links(mixer, s);
+  ASSERT_NE(links.links()[0]->channel(), nullptr);
+  links.push(at_step(10), 0, true);
+  links.deliver(fault::to_ns(0.012));
+  EXPECT_EQ(links.last_delivered(bus::TopicId::kThrustTorque), nullptr);
+  links.deliver(fault::to_ns(0.013));
+  ASSERT_NE(links.last_delivered(bus::TopicId::kThrustTorque), nullptr);
+  EXPECT_EQ(links.last_delivered(bus::TopicId::kThrustTorque)->sim_step, 10u);
+  EXPECT_EQ(links.links()[0]->channel()->counters().delayed, 1);
+}
+
+}  // namespace
+}  // namespace blf

@@ -1,0 +1,150 @@
+// The five nodes on their own: what each declares, and what one step does with what it was
+// given. No executor, no DDS: a node is called like a function.
+#include <gtest/gtest.h>
+
+#include "node/msg_convert.hpp"
+#include "nodes/attitude_node.hpp"
+#include "nodes/mixer_node.hpp"
+#include "nodes/perception_node.hpp"
+#include "nodes/plant_node.hpp"
+#include "nodes/position_node.hpp"
+#include "scenario/scenario.hpp"
+
+namespace blf {
+namespace {
+
+const std::string kDir = BLF_SCENARIO_DIR;
+
+Scenario s1(std::vector<std::string> overrides = {}) {
+  overrides.push_back("duration_s=1");
+  return load_scenario(kDir + "/s1_stationary.yaml", overrides);
+}
+
+TEST(PlantNode, EmitsTruthAtPerceptionStepsThenStateAndStopsAtTheLastStep) {
+  const Scenario s = s1();
+  nodes::PlantNode plant;
+  plant.configure(s);
+  ASSERT_EQ(plant.steps(), 1000);
+  node::Outbox out;
+  plant.emit({0, 0.0, false, 0, 7}, out);
+  std::vector<bus::TopicId> order;
+  out.for_each(
+      [&](const auto& m) { order.push_back(bus::TopicOf<std::decay_t<decltype(m)>>::id); });
+  ASSERT_EQ(order.size(), s.obstacles.size() + 1);
+  EXPECT_EQ(order.front(), bus::TopicId::kObstacleTruth);
+  EXPECT_EQ(order.back(), bus::TopicId::kVehicleState);
+  out.clear();
+  plant.emit({1, 0.001, false, 0, 7}, out);  // not a perception step: the state only
+  int n = 0;
+  out.for_each([&](const auto&) { ++n; });
+  EXPECT_EQ(n, 1);
+  node::Inbox in;
+  EXPECT_TRUE(plant.step({999, 0.999, false, 0, 7}, in, out));
+  EXPECT_FALSE(plant.step({1000, 1.0, false, 0, 7}, in, out));  // the run is over
+}
+
+TEST(PlantNode, AppliesTheDeliveredCommandOverTheNextStep) {
+  const Scenario s = s1();
+  nodes::PlantNode a, b;
+  a.configure(s);
+  b.configure(s);
+  node::Inbox in;
+  node::Outbox out;
+  msg::RotorCommand cmd{};
+  cmd.rotor_speed_rad_s = {800, 800, 800, 800};
+  in.add(cmd);
+  a.step({0, 0.0, false, 0, 0}, in, out);
+  b.step({0, 0.0, false, 0, 0}, node::Inbox{}, out);
+  EXPECT_EQ(a.stage().rotor_speed()[0], 800.0);
+  // More thrust than none: the vehicle is higher after one step.
+  EXPECT_GT(a.stage().state().velocity_m_s.z(), b.stage().state().velocity_m_s.z());
+}
+
+TEST(PositionNode, DeclaresTracksOnlyWithObstaclesAndPublishesEachStep) {
+  Scenario s = s1();
+  nodes::PositionNode p;
+  p.configure(s);
+  ASSERT_EQ(p.spec().inputs.size(), 3u);
+  EXPECT_TRUE(p.spec().inputs[1].mission);  // the NavigationGoal
+  EXPECT_TRUE(p.spec().inputs[2].per_obstacle);
+  s.obstacles.clear();
+  nodes::PositionNode q;
+  q.configure(s);
+  EXPECT_EQ(q.spec().inputs.size(), 2u);
+
+  node::Inbox in;
+  node::Outbox out;
+  in.add(node::initial_state_message(s));
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    q.step({k * 5, 0.005 * static_cast<double>(k), false, 0, 4}, in, out);
+  }
+  std::vector<std::uint64_t> seq;
+  out.for_each([&](const auto& m) {
+    if constexpr (requires { m.vehicle_id; }) {
+      EXPECT_EQ(m.vehicle_id, 4u);
+    }
+    if constexpr (std::is_same_v<std::decay_t<decltype(m)>, msg::AttitudeSetpoint>) {
+      seq.push_back(m.stamp.writer_seq);
+      EXPECT_GT(m.thrust_N, 0.0);
+    }
+  });
+  EXPECT_EQ(seq, (std::vector<std::uint64_t>{0, 1, 2}));
+}
+
+TEST(PerceptionNode, KeepsATrackStampUntilItsNextMeasurement) {
+  const Scenario s = s1();
+  nodes::PerceptionNode p;
+  p.configure(s);
+  node::Inbox in;
+  node::Outbox out;
+  msg::ObstacleTruth t{};
+  t.obstacle_id = static_cast<std::uint32_t>(s.obstacles[0].id);
+  t.stamp = {20, 0.02, 123, 0};
+  t.position_m = node::arr3(s.obstacles[0].initial_position_m);
+  in.add(t);
+  p.step({20, 0.02, false, 0, 0}, in, out);
+  std::vector<double> stamps;
+  out.for_each([&](const auto& m) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(m)>, msg::ObstacleTrack>)
+      stamps.push_back(m.stamp.sim_time_s);
+  });
+  ASSERT_EQ(stamps.size(), s.obstacles.size());  // every track goes out
+  EXPECT_EQ(stamps[0], 0.02);                    // the measured one
+  EXPECT_EQ(stamps[1], 0.0);                     // the others: their prior, t = 0
+}
+
+TEST(AttitudeNode, WithoutASetpointHoldsLevelAndStampsTheStep) {
+  const Scenario s = s1();
+  nodes::AttitudeNode a;
+  a.configure(s);
+  node::Inbox in;
+  node::Outbox out;
+  a.step({3, 0.003, false, 0, 0}, in, out);
+  out.for_each([&](const auto& m) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(m)>, msg::ThrustTorque>) {
+      EXPECT_EQ(m.stamp.sim_step, 3u);
+      EXPECT_GT(m.thrust_N, 0.0);
+    }
+  });
+}
+
+TEST(MixerNode, StaleInputEngagesTheHoverFailsafe) {
+  const Scenario s = s1();
+  nodes::MixerNode mx;
+  mx.configure(s);
+  EXPECT_GT(mx.spec().watchdog_s, 0.0);
+  node::Inbox in;
+  node::Outbox out;
+  msg::ThrustTorque tt{};
+  tt.thrust_N = 19.62;
+  tt.stamp = {0, 0.0, 0, 0};
+  in.add(tt);
+  mx.step({0, 0.0, false, 0, 0}, in, out);
+  EXPECT_EQ(mx.failsafe_state(), FailsafeState::kNone);
+  const double late = s.failsafe.mixer_input_timeout_s + 0.01;
+  mx.step({1, late, false, 0, 0}, node::Inbox{}, out);
+  EXPECT_EQ(mx.failsafe_state(), FailsafeState::kMixerHover);
+}
+
+}  // namespace
+}  // namespace blf
