@@ -1,4 +1,5 @@
-# One image for every service; compose.yaml runs one container per service.
+# One image for every service; deploy/compose.py writes the compose file that runs one container
+# per service.
 # Untested on the development machine (no Docker engine there); see README.
 FROM debian:12
 WORKDIR /opt/blfnav

@@ -161,37 +161,41 @@ class Launcher:
         self.env = dds_environment()
         self.status = {}  # service -> its latest ServiceStatus (a dict, from blf_status)
         self.status_lock = threading.Lock()
-        self.monitor = None
+        self.monitors = []
 
     def start_monitor(self):
-        """blf_status on the plant's vendor: every ServiceStatus sample as a JSON line."""
+        """One blf_status per vendor in the flight: every ServiceStatus sample as a JSON line.
+        Each service is followed on its own vendor, so the control plane never depends on a
+        cross-vendor late join."""
         exe = self.bin / "blf_status"
         if not exe.exists():
             sys.exit(f"launch: {exe} not found; build first (deploy/build.sh) or pass --bin-dir")
-        self.monitor = subprocess.Popen(
-            [str(exe), "--domain", str(self.a.domain), "--vendor", self.a.vendors[CLOCK]],
-            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=self.env, text=True,
-            preexec_fn=die_with_parent)
-        started = threading.Event()
+        for vendor in sorted(set(self.a.vendors[n] for n in self.a.services)):
+            mon = subprocess.Popen(
+                [str(exe), "--domain", str(self.a.domain), "--vendor", vendor],
+                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=self.env, text=True,
+                preexec_fn=die_with_parent)
+            self.monitors.append(mon)
+            started = threading.Event()
+            threading.Thread(target=self.follow, args=(mon, vendor, started), daemon=True).start()
+            # Its participant exists before any service starts (ServiceStatus is transient-local
+            # anyway); a monitor that cannot start is an error of its own.
+            started.wait(10.0)
+            if mon.poll() is not None:
+                sys.exit(f"launch: blf_status exited with code {mon.returncode}")
 
-        def follow():
-            for line in self.monitor.stdout:
-                try:
-                    st = json.loads(line)
-                except ValueError:
-                    continue
-                if "monitor" in st:
-                    started.set()
-                elif st.get("service") in self.a.services:
-                    with self.status_lock:
-                        self.status[st["service"]] = st
-            started.set()
-        threading.Thread(target=follow, daemon=True).start()
-        # Its participant exists before any service starts (ServiceStatus is transient-local
-        # anyway); a monitor that cannot start is an error of its own.
-        started.wait(10.0)
-        if self.monitor.poll() is not None:
-            sys.exit(f"launch: blf_status exited with code {self.monitor.returncode}")
+    def follow(self, mon, vendor, started):
+        for line in mon.stdout:
+            try:
+                st = json.loads(line)
+            except ValueError:
+                continue
+            if "monitor" in st:
+                started.set()
+            elif st.get("service") in self.a.services and st.get("vendor") == vendor:
+                with self.status_lock:
+                    self.status[st["service"]] = st
+        started.set()
 
     def state_of(self, name):
         with self.status_lock:
@@ -368,13 +372,14 @@ class Launcher:
                 p.wait()
         for log in self.logs.values():
             log.close()
-        if self.monitor is not None and self.monitor.poll() is None:
-            self.monitor.send_signal(signal.SIGTERM)
+        for mon in self.monitors:
+            if mon.poll() is None:
+                mon.send_signal(signal.SIGTERM)
             try:
-                self.monitor.wait(timeout=5.0)
+                mon.wait(timeout=5.0)
             except subprocess.TimeoutExpired:
-                self.monitor.kill()
-                self.monitor.wait()
+                mon.kill()
+                mon.wait()
         self.check_shm()
 
     def check_shm(self):

@@ -118,6 +118,12 @@ set(BLF_PY_TESTS
   ServiceGuards.test_refuses_without_the_fast_dds_profile)
 blf_python_tests(test_distributed distributed 400 ${BLF_PY_TESTS})
 
+# ServiceStatus: blf_status, the launcher's progress, the scenario digest check.
+blf_python_tests(test_status distributed 120
+  Status.test_blf_status_follows_every_service_through_a_run
+  Status.test_plant_refuses_a_peer_that_resolved_another_scenario
+  LauncherReadsStatus.test_progress_comes_from_the_plant_heartbeat)
+
 # The paper's mode bit for bit: S1-S3 trajectories against digests of the project before the
 # safety filter (docs/safety_filter.md).
 blf_python_tests(test_paper_mode_golden scenario 120
@@ -132,16 +138,15 @@ blf_python_tests(test_safety_suite safety 300
   Generator.test_fairness_holds_on_the_output
   Suite.test_filter_on_at_1213_rad_s_and_20_ms)
 
-# deploy/: the launcher documents every option; compose.yaml parses (no engine needed).
+# deploy/: the launcher documents every option.
 add_test(NAME deploy.launch_help COMMAND ${CMAKE_COMMAND} -E env python3 ${PROJECT_SOURCE_DIR}/deploy/launch.py --help)
 set_tests_properties(deploy.launch_help PROPERTIES LABELS deploy
   PASS_REGULAR_EXPRESSION "--vendor-of.*--mode.*--out|--out.*--mode.*--vendor-of")
-find_program(DOCKER_COMPOSE docker-compose)
-if(DOCKER_COMPOSE)
-  add_test(NAME deploy.compose_config
-           COMMAND ${DOCKER_COMPOSE} -f ${PROJECT_SOURCE_DIR}/deploy/compose.yaml config -q)
-  set_tests_properties(deploy.compose_config PROPERTIES LABELS deploy)
-endif()
+# deploy/compose.py: the compose file comes from the manifest, and docker-compose accepts it.
+add_test(NAME deploy.compose
+         COMMAND ${Python3_EXECUTABLE} -m unittest -v test_compose
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/integration)
+set_tests_properties(deploy.compose PROPERTIES LABELS deploy)
 
 # deploy/plot_figures.py: the paper's figure set for a short in-process S3 run; bad input fails
 # clearly.
@@ -170,6 +175,7 @@ blf_python_tests(test_fault_matrix faults 300 FaultMatrix.test_small_grid
 set(BLF_REC_TESTS
   Recording.test_every_topic_recorded_without_gaps
   Recording.test_info_lists_topics_counts_and_duration
+  Recording.test_recording_carries_the_scenario_every_service_flew
   Recording.test_export_matches_what_the_plant_published
   Recording.test_foreign_and_truncated_files_are_clear_errors
   KilledRecorder.test_sigkill_loses_at_most_the_last_flush_interval

@@ -37,6 +37,7 @@ struct ScanResult {
   std::uint32_t chunk_count = 0;
   std::uint32_t attachment_count = 0;
   std::uint32_t metadata_count = 0;
+  std::vector<Metadata> metadata;  // every Metadata record, in file order
   std::map<std::uint16_t, std::uint64_t> channel_message_counts;  // channels with messages
   std::uint64_t message_start_time = 0, message_end_time = 0;
   bool data_end_found = false;

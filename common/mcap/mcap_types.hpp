@@ -132,6 +132,13 @@ struct Statistics {
   bool operator==(const Statistics&) const = default;
 };
 
+// A named string map (MCAP Metadata record), e.g. the resolved scenario of a recording.
+struct Metadata {
+  std::string name;
+  std::map<std::string, std::string> metadata;
+  bool operator==(const Metadata&) const = default;
+};
+
 struct SummaryOffset {
   std::uint8_t group_opcode = 0;
   std::uint64_t group_start = 0;

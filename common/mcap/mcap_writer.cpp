@@ -82,6 +82,14 @@ std::uint16_t McapWriter::add_channel(std::uint16_t schema_id, const std::string
   return channels_.back().id;
 }
 
+void McapWriter::add_metadata(const Metadata& m) {
+  require_open("add_metadata");
+  Bytes b;
+  put_metadata(b, m);
+  sink_->write(b);
+  ++stats_.metadata_count;
+}
+
 void McapWriter::write_message(std::uint16_t channel_id, std::uint32_t sequence,
                                std::uint64_t log_time_ns, std::uint64_t publish_time_ns,
                                std::span<const std::uint8_t> data) {

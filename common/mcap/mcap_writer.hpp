@@ -50,6 +50,9 @@ class McapWriter {
                             const std::string& message_encoding,
                             const std::map<std::string, std::string>& metadata = {});
 
+  // A Metadata record in the data section (e.g. the recording's resolved scenario).
+  void add_metadata(const Metadata& m);
+
   // Buffers the message into the current chunk; the chunk is written when full (see options).
   void write_message(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time_ns,
                      std::uint64_t publish_time_ns, std::span<const std::uint8_t> data);

@@ -183,10 +183,12 @@ void check_attachment(ByteSpan content, std::uint64_t at) {
                                 ", computed " + std::to_string(computed));
 }
 
-void check_metadata(ByteSpan content, std::uint64_t at) {
+Metadata parse_metadata(ByteSpan content, std::uint64_t at) {
   Decoder d(content, at, "Metadata");
-  d.str("name");
-  string_map(d, "metadata");
+  Metadata m;
+  m.name = d.str("name");
+  m.metadata = string_map(d, "metadata");
+  return m;
 }
 
 }  // namespace blf::mcap

@@ -199,7 +199,7 @@ ScanResult McapReader::scan(const MessageFn& on_message) {
         ++data.result.attachment_count;
         break;
       case Op::kMetadata:
-        check_metadata(content, c);
+        data.result.metadata.push_back(parse_metadata(content, c));
         ++data.result.metadata_count;
         break;
       default:

@@ -128,6 +128,19 @@ void put_schema(Bytes& out, const Schema& s) {
   e.end_record(r);
 }
 
+void put_metadata(Bytes& out, const Metadata& md) {
+  Encoder e(out);
+  const auto r = e.begin_record(Op::kMetadata);
+  e.str(md.name);
+  const auto m = e.begin_length();
+  for (const auto& [k, v] : md.metadata) {
+    e.str(k);
+    e.str(v);
+  }
+  e.end_length(m);
+  e.end_record(r);
+}
+
 void put_channel(Bytes& out, const Channel& c) {
   Encoder e(out);
   const auto r = e.begin_record(Op::kChannel);

@@ -85,6 +85,7 @@ void put_message_index(Bytes& out, const MessageIndex& mi);
 void put_chunk_index(Bytes& out, const ChunkIndex& ci);
 void put_statistics(Bytes& out, const Statistics& s);
 void put_summary_offset(Bytes& out, const SummaryOffset& so);
+void put_metadata(Bytes& out, const Metadata& m);
 void put_data_end(Bytes& out, std::uint32_t data_section_crc);
 // A Chunk record up to and including the records length; the compressed records follow it.
 void put_chunk_prefix(Bytes& out, const ChunkHeader& h);
@@ -104,7 +105,7 @@ SummaryOffset parse_summary_offset(ByteSpan content, std::uint64_t at);
 std::uint32_t parse_data_end(ByteSpan content, std::uint64_t at);
 // Attachment: checks its CRC (when non-zero). Metadata: checks its layout.
 void check_attachment(ByteSpan content, std::uint64_t at);
-void check_metadata(ByteSpan content, std::uint64_t at);
+Metadata parse_metadata(ByteSpan content, std::uint64_t at);
 
 // Everything after the data records: Data End, the summary section (schemas, channels, chunk
 // indexes, statistics, each group listed by a Summary Offset record), the Footer with its

@@ -1,5 +1,6 @@
 #include "blf_rec/commands.hpp"
 
+#include <algorithm>
 #include <cstdarg>
 #include <cstdio>
 #include <filesystem>
@@ -73,6 +74,7 @@ Summary summarize(mcap::McapReader& reader) {
   out.duration_s =
       s.message_count ? static_cast<double>(s.message_end_time - s.message_start_time) * 1e-9 : 0.0;
   out.library = reader.header().library;
+  out.metadata = s.metadata;
   for (const auto& [id, ch] : reader.channels()) {
     TopicSummary t;
     t.topic = ch.topic;
@@ -100,6 +102,20 @@ std::string format_summary(const std::string& file, const Summary& s) {
   for (const auto& t : s.topics)
     appendf(out, "%-24s %-36s %10llu %10.1f\n", t.topic.c_str(), t.type.c_str(),
             static_cast<unsigned long long>(t.messages), t.rate_hz);
+  for (const auto& m : s.metadata) {
+    if (m.name != "scenario") {
+      appendf(out, "metadata '%s' (%zu keys)\n", m.name.c_str(), m.metadata.size());
+      continue;
+    }
+    auto get = [&](const char* k) {
+      const auto it = m.metadata.find(k);
+      return it == m.metadata.end() ? std::string("?") : it->second;
+    };
+    std::string sets = get("overrides");
+    std::replace(sets.begin(), sets.end(), '\n', ' ');
+    appendf(out, "scenario '%s' from %s, digest %s, overrides: %s\n", get("name").c_str(),
+            get("file").c_str(), get("digest").c_str(), sets.empty() ? "none" : sets.c_str());
+  }
   return out;
 }
 

@@ -35,9 +35,10 @@ struct TopicSummary {
 struct Summary {
   std::uint64_t message_count = 0;
   std::uint32_t chunk_count = 0;
-  double duration_s = 0.0;           // first to last message log time
-  std::string library;               // the writer named in the Header
-  std::vector<TopicSummary> topics;  // every channel, by channel id
+  double duration_s = 0.0;               // first to last message log time
+  std::string library;                   // the writer named in the Header
+  std::vector<TopicSummary> topics;      // every channel, by channel id
+  std::vector<mcap::Metadata> metadata;  // e.g. "scenario": what the recorder flew (recording.md)
 };
 
 // Scans the whole file (every check of the strict reader).

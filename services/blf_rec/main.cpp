@@ -3,6 +3,7 @@
 //   export FILE --out DIR         one CSV per topic, one column per field
 //   replay FILE [options]         republish onto either vendor, original timing or as fast as
 //                                 possible, optionally some topics or a time range
+//   scenario FILE                 the scenario it flew: YAML text and --set overrides
 //   recover DAMAGED OUT           rebuild a complete file from a truncated one
 // A truncated, corrupt or foreign file is a clear error (exit 2), never a crash.
 #include <CLI/CLI.hpp>
@@ -254,6 +255,9 @@ int main(int argc, char** argv) {
   rep->add_option(
       "--wait-ready", ro.wait_ready,
       "Comma list of services (e.g. position_control) to report ready before replaying");
+  auto* scn = app.add_subcommand(
+      "scenario", "Print the scenario the recording flew: its YAML, with the --set overrides");
+  scn->add_option("file", file, "MCAP file")->required();
   std::string damaged;
   auto* rec_cmd = app.add_subcommand("recover", "Rebuild a complete file from a truncated one");
   rec_cmd->add_option("damaged", damaged, "Damaged MCAP file")->required();
@@ -274,6 +278,24 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*rep) return replay(ro);
+    if (*scn) {
+      for (const auto& m : rec::summarize(file).metadata) {
+        if (m.name != "scenario") continue;
+        std::string sets;
+        for (std::size_t b = 0, e; b < m.metadata.at("overrides").size(); b = e + 1) {
+          const std::string& o = m.metadata.at("overrides");
+          e = std::min(o.find('\n', b), o.size());
+          sets += "# --set " + o.substr(b, e - b) + "\n";
+        }
+        std::printf("# blf_rec scenario: '%s' as recorded from %s (digest %s)\n%s%s",
+                    m.metadata.at("name").c_str(), m.metadata.at("file").c_str(),
+                    m.metadata.at("digest").c_str(), sets.c_str(), m.metadata.at("yaml").c_str());
+        return 0;
+      }
+      std::fprintf(stderr, "blf_rec: %s holds no scenario (recorded before it was stored)\n",
+                   file.c_str());
+      return 2;
+    }
     if (*rec_cmd) {
       std::fputs(rec::format_recovery(out, rec::recover_file(damaged, out)).c_str(), stdout);
       return 0;

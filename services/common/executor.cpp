@@ -95,6 +95,10 @@ void Executor::start() {
           msg::ServiceStatus st;
           while (status->take(st)) {
             const char* n = topo.name_of(st.service);
+            if (ready.count(n) && st.scenario_digest != s_.scenario_digest()) {
+              throw ServiceError(std::string(n) +
+                                 " flies another scenario (another file or other --set overrides)");
+            }
             if (ready.count(n) && st.state >= static_cast<std::uint8_t>(ServiceState::kReady)) {
               ready[n] = true;
             }

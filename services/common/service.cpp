@@ -98,6 +98,16 @@ Service::Service(const std::string& node_name, int argc, char** argv,
       }
     }
     scenario_ = load_scenario(scenario_file, overrides);
+    std::ifstream in(scenario_file, std::ios::binary);
+    scenario_text_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    overrides_ = overrides;
+    std::uint64_t h = 14695981039346656037ull;  // FNV-1a, 64 bit
+    auto mix = [&](const std::string& bytes) {
+      for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+    };
+    mix(scenario_text_);
+    for (const std::string& o : overrides_) mix(std::string(1, '\0') + o);
+    scenario_digest_ = h;
     if (validate_only) {
       std::printf("%s: valid\n", scenario_file.c_str());
       return;  // not runnable, exit code 0
@@ -202,6 +212,7 @@ void Service::publish_status() {
   st.last_sim_step = last_step_;
   st.last_sim_time_s = static_cast<double>(last_step_) / scenario_.rates.plant_hz;
   st.run_duration_s = scenario_.duration_s;
+  st.scenario_digest = scenario_digest_;
   st.wall_time_ns = runtime::monotonic_ns();
   last_heartbeat_ns_ = st.wall_time_ns;
   status_writer_->write(st);

@@ -76,6 +76,11 @@ class Service {
   // The flight's processes (--expect; default: every flight node of the manifest).
   const std::vector<std::string>& expected() const { return expected_; }
   const Scenario& scenario() const { return scenario_; }
+  // The scenario as this service resolved it: the file's text and the --set overrides, and their
+  // FNV-1a digest (in ServiceStatus: every service of a flight must have the same).
+  const std::string& scenario_text() const { return scenario_text_; }
+  const std::vector<std::string>& overrides() const { return overrides_; }
+  std::uint64_t scenario_digest() const { return scenario_digest_; }
   bus::TimingMode mode() const { return mode_; }
   bool lockstep() const { return mode_ == bus::TimingMode::kLockstep; }
   bus::Vendor vendor() const { return vendor_; }
@@ -128,6 +133,9 @@ class Service {
   bool runnable_ = false;
   int exit_code_ = 0;
   Scenario scenario_;
+  std::string scenario_text_;
+  std::vector<std::string> overrides_;
+  std::uint64_t scenario_digest_ = 0;
   bus::TimingMode mode_ = bus::TimingMode::kLockstep;
   bus::Vendor vendor_ = bus::Vendor::kFastDds;
   std::uint32_t vehicle_id_ = 0;

@@ -116,6 +116,21 @@ int main(int argc, char** argv) {
     wo.chunk_span_ns = static_cast<std::uint64_t>(flush_ms) * 1'000'000;
     mcap::McapWriter w(wo);
     w.open(file, "", "blfnav recorder");
+    // Self-describing: the scenario as this flight resolved it. Every service's ServiceStatus
+    // carries the same digest; plant_sim refuses to fly with one that differs (recording.md).
+    {
+      std::string overrides;
+      for (const std::string& o : s.overrides()) overrides += (overrides.empty() ? "" : "\n") + o;
+      char digest[17];
+      std::snprintf(digest, sizeof digest, "%016llx",
+                    static_cast<unsigned long long>(s.scenario_digest()));
+      w.add_metadata({"scenario",
+                      {{"name", s.scenario().name},
+                       {"file", s.scenario().source_file.string()},
+                       {"yaml", s.scenario_text()},
+                       {"overrides", overrides},
+                       {"digest", digest}}});
+    }
     std::vector<Channel> channels;
     const std::string idl = msg::kIdlText;
     const std::string wanted = "," + only + ",";

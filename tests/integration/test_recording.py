@@ -63,6 +63,23 @@ class Recording(unittest.TestCase):
             self.assertEqual(t["received"], t["recorded"], topic)
         self.assertEqual(stats["topics"]["VehicleState"]["received"], self.metrics["sim_steps"])
 
+    def test_recording_carries_the_scenario_every_service_flew(self):
+        """Self-describing: the resolved scenario (file text and --set overrides) is in the MCAP
+        metadata, with the digest every service's ServiceStatus carried."""
+        rc, out = rec("scenario", self.mcap)
+        self.assertEqual(rc, 0, out)
+        self.assertIn("# --set duration_s=5", out)
+        self.assertIn(S1.read_text(), out)  # the file as it was
+        digest = out.split("(digest ")[1].split(")")[0]
+        rc, info = rec("info", self.mcap)
+        self.assertIn(f"digest {digest}, overrides: duration_s=5", info)
+        csv_dir = self.out / "status_csv"
+        rc, text = rec("export", self.mcap, "--out", csv_dir, "--topics", "ServiceStatus")
+        self.assertEqual(rc, 0, text)
+        status = rows(csv_dir / "ServiceStatus.csv")
+        self.assertGreater(len(status), 5)
+        self.assertEqual({f"{int(r['scenario_digest']):016x}" for r in status}, {digest})
+
     def test_info_lists_topics_counts_and_duration(self):
         rc, out = rec("info", self.mcap)
         self.assertEqual(rc, 0, out)

@@ -228,6 +228,28 @@ TEST(McapWriter, ChunksCloseAtSizeAtTimeSpanAndOnFlush) {
   fs::remove(path);
 }
 
+TEST(McapWriter, MetadataRoundTripsAndIsCountedInTheStatistics) {
+  const std::string path = tmp("metadata");
+  const Metadata scenario{"scenario", {{"name", "s1"}, {"yaml", "a: 1\nb: [2, 3]\n"}, {"e", ""}}};
+  {
+    McapWriter w;
+    w.open(path);
+    w.add_metadata(scenario);
+    const auto ch = w.add_channel(0, "t", "cdr");
+    w.write_message(ch, 0, 5, 5, Bytes{1, 2});
+    w.add_metadata({"second", {}});
+    w.close();
+  }
+  McapReader r(path);
+  const ScanResult s = r.scan();
+  ASSERT_EQ(s.metadata.size(), 2u);
+  EXPECT_EQ(s.metadata[0], scenario);
+  EXPECT_EQ(s.metadata[1].name, "second");
+  ASSERT_TRUE(r.statistics().has_value());
+  EXPECT_EQ(r.statistics()->metadata_count, 2u);  // the summary agrees with the scan
+  fs::remove(path);
+}
+
 TEST(McapReader, CorruptChunkSummaryOrDataSectionIsACrcError) {
   const std::string path = tmp("corrupt");
   write_file(path, WriterOptions{"", 3, 4096, 0});
