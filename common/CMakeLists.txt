@@ -33,7 +33,8 @@ add_library(blf_node node/inprocess_executor.cpp node/closed_loop.cpp nodes/plan
 target_link_libraries(blf_node PUBLIC blf_sim blf_topology blf_fault blf_msgs PRIVATE blf_warnings)
 
 # Scenario files -> typed configuration (reads files; kept apart from the math).
-add_library(blf_scenario scenario/scenario.cpp scenario/yaml_reader.cpp scenario/faults_reader.cpp)
+add_library(blf_scenario scenario/scenario.cpp scenario/yaml_reader.cpp scenario/faults_reader.cpp
+                         scenario/params.cpp)
 target_link_libraries(blf_scenario PUBLIC blf_model blf_control blf_fault
                                    PRIVATE blf_topology yaml-cpp blf_warnings)
 

@@ -13,9 +13,11 @@ add_executable(unit_tests
   unit/mcap/mcap_test.cpp
   unit/node/topology_test.cpp unit/node/node_links_test.cpp unit/node/inprocess_executor_test.cpp
   unit/nodes/nodes_test.cpp
+  unit/runtime/rate_limit_test.cpp
+  unit/services/service_test.cpp
   unit/blf_rec/commands_test.cpp
 )
-target_link_libraries(unit_tests PRIVATE blf_node blf_scenario blf_mcap blf_rec_commands
+target_link_libraries(unit_tests PRIVATE blf_node blf_scenario blf_mcap blf_rec_commands blf_service
                                          GTest::gtest_main blf_warnings)
 target_compile_definitions(unit_tests PRIVATE
   BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
@@ -142,6 +144,11 @@ blf_python_tests(test_safety_suite safety 300
 add_test(NAME deploy.launch_help COMMAND ${CMAKE_COMMAND} -E env python3 ${PROJECT_SOURCE_DIR}/deploy/launch.py --help)
 set_tests_properties(deploy.launch_help PROPERTIES LABELS deploy
   PASS_REGULAR_EXPRESSION "--vendor-of.*--mode.*--out|--out.*--mode.*--vendor-of")
+# docs/scenario_schema.md's generated tables agree with the declared parameters.
+add_test(NAME docs.scenario_schema_params
+         COMMAND $<TARGET_FILE:blf_params> --check ${PROJECT_SOURCE_DIR}/docs/scenario_schema.md)
+set_tests_properties(docs.scenario_schema_params PROPERTIES LABELS deploy)
+
 # deploy/compose.py: the compose file comes from the manifest, and docker-compose accepts it.
 add_test(NAME deploy.compose
          COMMAND ${Python3_EXECUTABLE} -m unittest -v test_compose

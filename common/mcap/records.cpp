@@ -128,16 +128,23 @@ void put_schema(Bytes& out, const Schema& s) {
   e.end_record(r);
 }
 
-void put_metadata(Bytes& out, const Metadata& md) {
-  Encoder e(out);
-  const auto r = e.begin_record(Op::kMetadata);
-  e.str(md.name);
+namespace {
+// A Map<string, string>: its byte length, then each key and value.
+void put_string_map(Encoder& e, const std::map<std::string, std::string>& map) {
   const auto m = e.begin_length();
-  for (const auto& [k, v] : md.metadata) {
+  for (const auto& [k, v] : map) {
     e.str(k);
     e.str(v);
   }
   e.end_length(m);
+}
+}  // namespace
+
+void put_metadata(Bytes& out, const Metadata& md) {
+  Encoder e(out);
+  const auto r = e.begin_record(Op::kMetadata);
+  e.str(md.name);
+  put_string_map(e, md.metadata);
   e.end_record(r);
 }
 
@@ -148,12 +155,7 @@ void put_channel(Bytes& out, const Channel& c) {
   e.u16(c.schema_id);
   e.str(c.topic);
   e.str(c.message_encoding);
-  const auto m = e.begin_length();
-  for (const auto& [k, v] : c.metadata) {
-    e.str(k);
-    e.str(v);
-  }
-  e.end_length(m);
+  put_string_map(e, c.metadata);
   e.end_record(r);
 }
 

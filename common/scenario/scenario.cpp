@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "scenario/faults_reader.hpp"
+#include "scenario/params.hpp"
 #include "scenario/yaml_reader.hpp"
 
 namespace blf {
@@ -155,27 +156,23 @@ std::optional<bool> read_auto_bool(const Value& v) {
   return mode == "auto" ? std::nullopt : std::optional<bool>(mode == "true");
 }
 
-SafetyFilterConfig read_safety_filter(const Value& v) {
-  const Map m =
-      v.map({"enabled", "standoff_m", "barrier_rate_1_s", "attitude_lag_s", "predict_state",
-             "braking_fraction", "thrust_reserve_fraction", "force_disturbance_bound_N",
-             "obstacle_accel_bound_m_s2", "tangential_bias_m_s2", "velocity_sigmas",
-             "unlimited_thrust_to_weight", "blf_max_distance_ratio"});
-  SafetyFilterConfig c;
-  m.get("enabled", c.enabled);
-  m.get("standoff_m", c.standoff_m, ge(0));
-  m.get("barrier_rate_1_s", c.barrier_rate_1_s, gt(0));
-  m.get("attitude_lag_s", c.attitude_lag_s, interval(0, true, 1, false));
-  m.get("predict_state", c.predict_state);
-  m.get("braking_fraction", c.braking_fraction, interval(0, true, 1, false));
-  m.get("thrust_reserve_fraction", c.thrust_reserve_fraction, interval(0, false, 0.9, false));
-  m.get("force_disturbance_bound_N", c.force_disturbance_bound_N, ge(0));
-  m.get("obstacle_accel_bound_m_s2", c.obstacle_accel_bound_m_s2, ge(0));
-  m.get("tangential_bias_m_s2", c.tangential_bias_m_s2, ge(0));
-  m.get("velocity_sigmas", c.velocity_sigmas, ge(0));
-  m.get("unlimited_thrust_to_weight", c.unlimited_thrust_to_weight, gt(1));
-  m.get("blf_max_distance_ratio", c.blf_max_distance_ratio, interval(0, true, 1, true));
-  return c;
+// A declared section (scenario/params.hpp): its keys, ranges and defaults come from the table.
+template <class T>
+T read_declared(const Value& v, const ParamSet<T>& set) {
+  std::vector<std::string_view> keys;
+  for (const Param<T>& p : set.params) keys.push_back(p.key);
+  const Map m = v.map(keys);
+  T out{};
+  for (const Param<T>& p : set.params) {
+    if (const auto* d = std::get_if<double T::*>(&p.field)) {
+      m.get(p.key, out.**d, p.range);
+    } else if (const auto* b = std::get_if<bool T::*>(&p.field)) {
+      m.get(p.key, out.**b);
+    } else if (auto e = m.find(p.key)) {
+      out.*std::get<std::optional<bool> T::*>(p.field) = read_auto_bool(*e);
+    }
+  }
+  return out;
 }
 
 // position_control; `defaults` receives obstacle_defaults (k2, c, exit_time_s).
@@ -184,13 +181,11 @@ void read_position_control(const Value& v, Scenario& s, ObstacleConfig& defaults
                        "tau2_s", "eps1", "fq_hat0", "z2_0_m_s", "obstacle_defaults",
                        "latency_compensation", "safety_filter", "disturbance_observer"});
   m.get("latency_compensation", s.position_options.latency_compensation);
-  if (auto sf = m.find("safety_filter")) s.position_options.safety_filter = read_safety_filter(*sf);
+  if (auto sf = m.find("safety_filter")) {
+    s.position_options.safety_filter = read_declared(*sf, safety_filter_params());
+  }
   if (auto dob = m.find("disturbance_observer")) {
-    const Map dm = dob->map({"enabled", "bandwidth_rad_s", "max_force_N"});
-    DisturbanceObserverConfig& c = s.position_options.disturbance_observer;
-    if (auto e = dm.find("enabled")) c.enabled = read_auto_bool(*e);
-    dm.get("bandwidth_rad_s", c.bandwidth_rad_s, gt(0));
-    dm.get("max_force_N", c.max_force_N, ge(0));
+    s.position_options.disturbance_observer = read_declared(*dob, disturbance_observer_params());
   }
   if (auto mode = m.find("velocity_mode")) {
     s.velocity_mode = mode->choice({"known", "unknown"}) == "unknown"

@@ -137,8 +137,11 @@ Value Value::element(std::size_t i) const {
 }
 
 Map Value::map(std::initializer_list<std::string_view> allowed) const {
+  return map(std::vector<std::string_view>(allowed));
+}
+
+Map Value::map(const std::vector<std::string_view>& allowed_keys) const {
   if (is_null() || !node_.IsMap()) fail("expected a map (got " + describe() + ")");
-  std::vector<std::string_view> allowed_keys(allowed);
   std::vector<std::string> seen;
   for (const auto& kv : node_) {
     if (!kv.first.IsScalar()) fail("map keys must be plain names");

@@ -16,13 +16,9 @@ void EventCounters::on_event(const bus::Event& e) {
   ++en.count;
   if (benign) {
     spdlog::debug("{} on {}: {}", bus::event_name(e.kind), e.topic, e.detail);
-  } else if (now - en.last_log_ns >= 1'000'000'000) {  // bounded: once a second per kind, topic
+  } else if (long held = 0; en.limit.allow(now, held)) {  // once a second per kind and topic
     spdlog::warn("{} on {}: {} (total {}, {} more since last report)", bus::event_name(e.kind),
-                 e.topic, e.detail, en.count, en.unlogged);
-    en.last_log_ns = now;
-    en.unlogged = 0;
-  } else {
-    ++en.unlogged;
+                 e.topic, e.detail, en.count, held);
   }
 }
 
@@ -185,15 +181,9 @@ void Service::heartbeat(std::uint64_t last_sim_step) {
 
 void Service::update_failsafe(FailsafeState state, double t_s) {
   if (state == failsafe_) return;
-  const std::int64_t now = runtime::monotonic_ns();
-  if (now - failsafe_logged_ns_ >= 1'000'000'000) {
+  if (long held = 0; failsafe_log_.allow(runtime::monotonic_ns(), held)) {
     spdlog::warn("failsafe {} -> {} at t = {:.3f} s ({} more changes since the last report)",
-                 failsafe_name(failsafe_), failsafe_name(state), t_s, failsafe_unlogged_);
-    failsafe_logged_ns_ = now;
-    failsafe_unlogged_ = 0;
-    ++failsafe_logged_;
-  } else {
-    ++failsafe_unlogged_;
+                 failsafe_name(failsafe_), failsafe_name(state), t_s, held);
   }
   failsafe_ = state;
   ++failsafe_changes_;
@@ -243,7 +233,8 @@ void Service::linger() {
 void Service::write_stats(nlohmann::json stats) const {
   if (failsafe_changes_ > 0) {  // the changes the 1 Hz log left out are summed up here
     spdlog::info("failsafe: {} changes in all ({} not logged one by one), final state {}",
-                 failsafe_changes_, failsafe_changes_ - failsafe_logged_, failsafe_name(failsafe_));
+                 failsafe_changes_, failsafe_changes_ - failsafe_log_.allowed(),
+                 failsafe_name(failsafe_));
   }
   stats["service"] = name();
   stats["vendor"] = bus::vendor_name(vendor_);

@@ -20,6 +20,7 @@
 #include "bus/bus.hpp"
 #include "node/topology.hpp"
 #include "runtime/clock.hpp"
+#include "runtime/rate_limit.hpp"
 #include "runtime/signals.hpp"
 #include "scenario/scenario.hpp"
 #include "sim/failsafe.hpp"
@@ -53,8 +54,7 @@ class EventCounters {
   mutable std::mutex mu_;
   struct Entry {
     long count = 0;
-    std::int64_t last_log_ns = 0;
-    long unlogged = 0;
+    runtime::RateLimit limit;
   };
   std::map<std::pair<int, std::string>, Entry> entries_;
 };
@@ -151,10 +151,8 @@ class Service {
   ServiceState state_ = ServiceState::kStarting;
   std::uint64_t heartbeat_ = 0;
   FailsafeState failsafe_ = FailsafeState::kNone;
-  std::int64_t failsafe_logged_ns_ = 0;
-  long failsafe_unlogged_ = 0;
+  runtime::RateLimit failsafe_log_;  // one line a second; the rest in the next and the summary
   long failsafe_changes_ = 0;
-  long failsafe_logged_ = 0;
   std::uint64_t last_step_ = 0;
   std::int64_t last_heartbeat_ns_ = 0;
 };
