@@ -85,6 +85,20 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bus_tests_env.cmake
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
              ${CMAKE_CURRENT_BINARY_DIR}/bus_tests_env.cmake)
 
+# The distributed executors with the test as the node's peers (real DDS, loopback, domain 43).
+add_executable(executor_tests unit/services/executor_test.cpp)
+target_link_libraries(executor_tests PRIVATE blf_service GTest::gtest_main blf_warnings)
+target_compile_definitions(executor_tests PRIVATE
+  BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
+gtest_discover_tests(executor_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS bus TIMEOUT 60 RESOURCE_LOCK blf_dds_domain_43)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/executor_tests_env.cmake
+  "if(executor_tests_TESTS)\n"
+  "  set_tests_properties(\${executor_tests_TESTS} PROPERTIES ENVIRONMENT \"${BLF_BUS_TEST_ENV}\")\n"
+  "endif()\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
+             ${CMAKE_CURRENT_BINARY_DIR}/executor_tests_env.cmake)
+
 # The distributed system through deploy/launch.sh: real processes, real DDS, loopback only.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 # One ctest per unittest method of tests/integration/<module>.py, named <label>.<Class.method>.

@@ -1,6 +1,8 @@
 #pragma once
 // Topic identities from the generated message list (idl/blf_msgs.idl): what nodes and the bus
 // agree on. No middleware here.
+#include <cstddef>
+
 #include "messages.hpp"
 
 namespace blf::bus {
@@ -10,6 +12,9 @@ enum class TopicId : int {
   BLF_FOR_EACH_TOPIC(BLF_TOPIC_ID)
 #undef BLF_TOPIC_ID
 };
+#define BLF_TOPIC_ONE(Type, Name) +1
+inline constexpr std::size_t kTopicCount = 0 BLF_FOR_EACH_TOPIC(BLF_TOPIC_ONE);
+#undef BLF_TOPIC_ONE
 inline const char* topic_name(TopicId id) {
   switch (id) {
 #define BLF_TOPIC_NAME(Type, Name) \

@@ -6,6 +6,7 @@
 // plant step 2 ms later.
 #include <cmath>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <queue>
@@ -32,8 +33,8 @@ class FaultyInput {
   // A message sent at `sent_ns` (the clock deliveries are compared with), of simulated time
   // `t_s` (outage windows), instance `key`, sequence `seq`.
   void push(const T& m, std::int64_t sent_ns, double t_s, std::uint32_t key, std::uint64_t seq) {
-    if (!channel_) {
-      queue_.push({sent_ns, order_++, m});
+    if (!channel_) {  // sent in time order: a queue in arrival order is the delivery order
+      fifo_.push_back({sent_ns, order_++, m});
       return;
     }
     FaultCounters& c = channel_->counters();
@@ -51,6 +52,11 @@ class FaultyInput {
   template <class F>
   int deliver(std::int64_t now_ns, F&& on) {
     int n = 0;
+    while (!fifo_.empty() && fifo_.front().at_ns <= now_ns) {
+      on(fifo_.front().msg);
+      fifo_.pop_front();
+      ++n;
+    }
     while (!queue_.empty() && queue_.top().at_ns <= now_ns) {
       const T m = queue_.top().msg;
       queue_.pop();
@@ -74,7 +80,8 @@ class FaultyInput {
     }
   };
   std::unique_ptr<FaultChannel> channel_;
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue_;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue_;  // with faults
+  std::deque<Entry> fifo_;                                                     // without
   std::uint64_t order_ = 0;
 };
 

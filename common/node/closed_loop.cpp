@@ -5,14 +5,13 @@
 namespace blf {
 
 ClosedLoopSimulation::ClosedLoopSimulation(const Scenario& s)
-    : plant_([this](const StepRecord& r) {
+    : plant_([this](StepRecord& r) {
         if (!on_step_) return;
-        StepRecord full = r;
-        full.position_terms = &position_.stage().terms();
-        full.fq_hat = position_.stage().fq_hat();
-        full.setpoint = &position_.stage().setpoint();
-        full.position = &position_.stage();
-        on_step_(full);
+        r.position_terms = &position_.stage().terms();
+        r.fq_hat = position_.stage().fq_hat();
+        r.setpoint = &position_.stage().setpoint();
+        r.position = &position_.stage();
+        on_step_(r);
       }),
       executor_(s, {&plant_, &perception_, &position_, &attitude_, &mixer_}) {}
 

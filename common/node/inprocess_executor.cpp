@@ -47,6 +47,10 @@ InProcessExecutor::InProcessExecutor(const Scenario& s, std::vector<Node*> nodes
       if (clock_ != nullptr) throw std::invalid_argument("more than one clock node");
       clock_ = nodes_.back().get();
     }
+    for (const InputSpec& in : n->spec().inputs) {
+      auto& readers = in.mission ? mission_readers_ : readers_;
+      readers[static_cast<std::size_t>(in.topic)].push_back(nodes_.back().get());
+    }
   }
   if (clock_ == nullptr) throw std::invalid_argument("no clock node");
 }
@@ -54,14 +58,12 @@ InProcessExecutor::InProcessExecutor(const Scenario& s, std::vector<Node*> nodes
 void InProcessExecutor::route(const Outbox& out, std::int64_t sent_ns, bool mission) {
   out.for_each([&](const auto& m) {
     using T = std::decay_t<decltype(m)>;
-    for (auto& n : nodes_) {
-      for (const InputSpec& in : n->spec().inputs) {
-        if (in.topic != bus::TopicOf<T>::id || in.mission != mission) continue;
-        if (mission) {
-          n->give_mission(m);
-        } else if constexpr (requires { m.stamp.sim_step; }) {
-          n->push(m, sent_ns, true);
-        }
+    const auto topic = static_cast<std::size_t>(bus::TopicOf<T>::id);
+    for (NodeLinks* n : (mission ? mission_readers_ : readers_)[topic]) {
+      if (mission) {
+        n->give_mission(m);
+      } else if constexpr (requires { m.stamp.sim_step; }) {
+        n->push(m, sent_ns, true);
       }
     }
   });

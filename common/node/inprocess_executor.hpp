@@ -3,6 +3,7 @@
 // at each plant step (the clock emits, the consumers run, the clock steps). Each output goes into
 // the links of its consumers, through the same faults a distributed run injects, so the two runs
 // agree bit for bit (docs/architecture.md).
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -36,6 +37,8 @@ class InProcessExecutor {
   const Scenario& s_;
   std::vector<std::unique_ptr<NodeLinks>> nodes_;  // manifest order
   NodeLinks* clock_ = nullptr;
+  // Per topic, the nodes that read it as a stream and as a mission.
+  std::array<std::vector<NodeLinks*>, bus::kTopicCount> readers_, mission_readers_;
 };
 
 // Checks `spec` against the manifest; throws std::invalid_argument naming the disagreement.

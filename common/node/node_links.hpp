@@ -55,6 +55,13 @@ class TypedInputLink : public InputLink {
     in_.push(m, lockstep ? fault::to_ns(t) : sent_ns, t, key,
              lockstep ? m.stamp.sim_step : m.stamp.writer_seq);
   }
+  // A fault-free link delivers at once: the sample goes straight to the inbox (the same order and
+  // the same step as through an empty queue, without the copies).
+  bool pass_through() const { return !in_.faulty(); }
+  void pass(const T& m, Inbox& in) {
+    delivered(m.stamp);
+    in.add(m);
+  }
   int deliver(std::int64_t now_ns, Inbox& in) override {
     return in_.deliver(now_ns, [&](const T& m) {
       delivered(m.stamp);
@@ -114,8 +121,12 @@ class NodeLinks {
     const long key = instance(m);
     const std::size_t i = slot(bus::TopicOf<T>::id);
     if (key < 0 || i == kNone) return;
-    static_cast<TypedInputLink<T>&>(*links_[i])
-        .push(m, static_cast<std::uint32_t>(key), sent_ns, plant_hz_, lockstep);
+    auto& link = static_cast<TypedInputLink<T>&>(*links_[i]);
+    if (link.pass_through()) {
+      link.pass(m, inbox_);
+    } else {
+      link.push(m, static_cast<std::uint32_t>(key), sent_ns, plant_hz_, lockstep);
+    }
   }
   // A durable input, for the first step.
   template <class T>
@@ -154,12 +165,12 @@ class NodeLinks {
   double plant_hz_;
   std::map<std::uint32_t, std::uint32_t> index_;
   std::vector<std::unique_ptr<InputLink>> links_;
-  std::array<std::size_t, 64> slots_ = filled();
+  std::array<std::size_t, bus::kTopicCount> slots_ = filled();
   Inbox inbox_;
   Outbox outbox_;
 
-  static std::array<std::size_t, 64> filled() {
-    std::array<std::size_t, 64> a{};
+  static std::array<std::size_t, bus::kTopicCount> filled() {
+    std::array<std::size_t, bus::kTopicCount> a{};
     a.fill(kNone);
     return a;
   }

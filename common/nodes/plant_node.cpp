@@ -71,9 +71,13 @@ bool PlantNode::step(const node::StepContext& ctx, const node::Inbox& in, node::
   const bool ok =
       metrics_->observe(t, x, plant_->rotor_speed(), obstacle_truth_for_metrics(*s_, truth_, t));
   if (on_step_) {
-    std::vector<Vec3> positions;
-    for (const auto& o : truth_) positions.push_back(o.position_m);
-    on_step_({t, &x, plant_->rotor_speed(), std::move(positions)});
+    record_.t_s = t;
+    record_.state = &x;
+    record_.rotor_speed_rad_s = plant_->rotor_speed();
+    record_.obstacle_position_m.resize(truth_.size());
+    for (std::size_t i = 0; i < truth_.size(); ++i)
+      record_.obstacle_position_m[i] = truth_[i].position_m;
+    on_step_(record_);
   }
   if (!ok || static_cast<long long>(ctx.step) == steps_) return false;
   plant_->step(t, 1.0 / s_->rates.plant_hz);

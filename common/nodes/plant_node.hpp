@@ -14,8 +14,9 @@ namespace blf::nodes {
 
 class PlantNode : public node::Node {
  public:
-  // `on_step` sees every observed plant step (the trajectory file).
-  explicit PlantNode(std::function<void(const StepRecord&)> on_step = {})
+  // `on_step` sees every observed plant step (the trajectory file); it may fill in the record's
+  // controller fields before it uses it.
+  explicit PlantNode(std::function<void(StepRecord&)> on_step = {})
       : on_step_(std::move(on_step)) {}
   void configure(const Scenario& s) override;
   const node::NodeSpec& spec() const override { return spec_; }
@@ -30,7 +31,8 @@ class PlantNode : public node::Node {
 
  private:
   const Scenario* s_ = nullptr;
-  std::function<void(const StepRecord&)> on_step_;
+  std::function<void(StepRecord&)> on_step_;
+  StepRecord record_{};  // reused: no allocation per step
   node::NodeSpec spec_;
   std::optional<PlantStage> plant_;
   std::optional<MetricsAccumulator> metrics_;

@@ -10,9 +10,9 @@
 namespace blf {
 
 struct StepRecord {
-  double t_s;
-  const QuadState* state;
-  Vec4 rotor_speed_rad_s;
+  double t_s = 0.0;
+  const QuadState* state = nullptr;
+  Vec4 rotor_speed_rad_s = Vec4::Zero();
   std::vector<Vec3> obstacle_position_m;     // truth
   const BlfTerms* position_terms = nullptr;  // last BLF evaluation (in-process only)
   double fq_hat = 0.0;

@@ -13,9 +13,10 @@ class LockstepExecutor : public Executor {
 
   void run() override {
     const std::uint64_t steps = this->steps();
-    const std::uint64_t last = is_clock() ? steps : steps - 1;
     const auto div = static_cast<std::uint64_t>(spec().divisor);
-    for (std::uint64_t k = 0; k <= last && !runtime::stop_requested(); k += div) {
+    // The clock runs steps 0..steps (the last only observes); the others 0..steps - 1.
+    for (std::uint64_t k = 0; (is_clock() ? k <= steps : k < steps) && !runtime::stop_requested();
+         k += div) {
       const double t = node::plant_step_time(k, s_.scenario().rates.plant_hz);
       const node::StepContext ctx = context(k, t);
       if (is_clock()) {

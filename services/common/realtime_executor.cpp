@@ -123,6 +123,7 @@ class RealTimeExecutor : public Executor {
     for (auto& in : ports_.inputs) {
       if (!in->spec().mission && trigger == nullptr) trigger = in.get();
     }
+    if (trigger == nullptr) throw ServiceError(spec().name + ": runs on input, but has none");
     const auto wait =
         spec().watchdog_s > 0.0
             ? std::chrono::nanoseconds(static_cast<std::int64_t>(spec().watchdog_s * 1e9))

@@ -13,7 +13,7 @@ using namespace blf;
 int main(int argc, char** argv) {
   std::optional<TrajectoryCsv> csv;
   long decimation = 1, observed = 0;
-  nodes::PlantNode node([&](const StepRecord& r) {
+  nodes::PlantNode node([&](StepRecord& r) {
     if (observed++ % decimation == 0) csv->write(r);
   });
   svc::NodeHooks hooks;

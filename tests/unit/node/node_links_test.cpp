@@ -35,17 +35,26 @@ TEST(Outbox, KeepsThePublicationOrderAcrossTopics) {
   EXPECT_TRUE(out.empty());
 }
 
-TEST(NodeLinks, WithoutFaultsASampleIsDeliveredAtItsStep) {
+TEST(NodeLinks, WithoutFaultsASampleGoesStraightToTheNextStep) {
   const Scenario s = load_scenario(kDir + "/s1_stationary.yaml", {"duration_s=1"});
   nodes::MixerNode mixer;
   mixer.configure(s);
   node::NodeLinks links(mixer, s);
+  EXPECT_EQ(links.links()[0]->channel(), nullptr);
+  EXPECT_EQ(links.last_delivered(bus::TopicId::kThrustTorque), nullptr);
   links.push(at_step(4), 0, true);
-  links.deliver(fault::to_ns(0.003));
-  EXPECT_EQ(links.last_delivered(bus::TopicId::kThrustTorque), nullptr);  // not yet
-  links.deliver(fault::to_ns(0.004));
   ASSERT_NE(links.last_delivered(bus::TopicId::kThrustTorque), nullptr);
   EXPECT_EQ(links.last_delivered(bus::TopicId::kThrustTorque)->sim_step, 4u);
+  links.run({4, 0.004, false, 0, 0}, fault::to_ns(0.004));
+  int n = 0;
+  links.outbox().for_each([&](const auto& m) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(m)>, msg::RotorCommand>) {
+      EXPECT_EQ(m.stamp.sim_step, 4u);
+      EXPECT_GT(m.rotor_speed_rad_s[0], 0.0);  // it flew on the delivered thrust
+      ++n;
+    }
+  });
+  EXPECT_EQ(n, 1);
 }
 
 TEST(NodeLinks, ALockstepLatencyLandsExactlyThatManyStepsLater) {
