@@ -43,6 +43,8 @@ struct NodeSpec {
   double watchdog_s = 0.0;
   std::vector<InputSpec> inputs;  // the first non-mission input is the node's clock in real time
   std::vector<bus::TopicId> outputs;
+  // The scenario sections it reads (dotted, as in the file; declared ones: scenario/params.hpp).
+  std::vector<std::string> parameters;
 };
 
 // The plant step a node runs at, and its time: the step's in lockstep; in real time, the newest

@@ -18,7 +18,8 @@ void AttitudeNode::configure(const Scenario& s) {
            0.0,
            {{bus::TopicId::kVehicleState, div.attitude, false, false},
             {bus::TopicId::kAttitudeSetpoint, div.position, false, false}},
-           {bus::TopicId::kThrustTorque}};
+           {bus::TopicId::kThrustTorque},
+           {"attitude_control", "failsafe.attitude", "fixes", "vehicle"}};
   held_ = node::initial_state_message(s);
 }
 

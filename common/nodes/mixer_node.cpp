@@ -14,7 +14,8 @@ void MixerNode::configure(const Scenario& s) {
            s.rates.attitude_hz,
            s.failsafe.mixer_input_timeout_s,
            {{bus::TopicId::kThrustTorque, div.attitude, false, false}},
-           {bus::TopicId::kRotorCommand}};
+           {bus::TopicId::kRotorCommand},
+           {"failsafe.mixer", "vehicle.rotors"}};
 }
 
 bool MixerNode::step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox& out) {

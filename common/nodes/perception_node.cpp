@@ -8,8 +8,14 @@ void PerceptionNode::configure(const Scenario& s) {
   s_ = &s;
   stage_.emplace(s);
   const LoopDivisors div = loop_divisors(s.rates);
-  spec_ = {"perception", node::Trigger::kPeriodic,      div.perception, s.rates.perception_hz, 0.0,
-           {},           {bus::TopicId::kObstacleTrack}};
+  spec_ = {"perception",
+           node::Trigger::kPeriodic,
+           div.perception,
+           s.rates.perception_hz,
+           0.0,
+           {},
+           {bus::TopicId::kObstacleTrack},
+           {"perception", "chance_constraint", "obstacles"}};
   if (!s.obstacles.empty()) {
     spec_.inputs.push_back({bus::TopicId::kObstacleTruth, div.perception, true, false});
   }

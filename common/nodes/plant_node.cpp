@@ -21,7 +21,8 @@ void PlantNode::configure(const Scenario& s) {
       s.rates.plant_hz,
       0.0,
       {{bus::TopicId::kRotorCommand, div_.attitude, false, false}},
-      {bus::TopicId::kVehicleState, bus::TopicId::kObstacleTruth, bus::TopicId::kNavigationGoal}};
+      {bus::TopicId::kVehicleState, bus::TopicId::kObstacleTruth, bus::TopicId::kNavigationGoal},
+      {"vehicle", "initial_state", "disturbance", "goal", "obstacles", "fixes", "rates"}};
 }
 
 void PlantNode::mission(const node::StepContext& ctx, node::Outbox& out) {

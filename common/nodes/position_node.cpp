@@ -39,10 +39,20 @@ void PositionNode::configure(const Scenario& s) {
            0.0,
            {{bus::TopicId::kVehicleState, div.position, false, false},
             {bus::TopicId::kNavigationGoal, 0, false, true}},
-           {bus::TopicId::kAttitudeSetpoint, bus::TopicId::kControllerDiagnostics}};
+           {bus::TopicId::kAttitudeSetpoint, bus::TopicId::kControllerDiagnostics},
+           {}};
   if (!s.obstacles.empty()) {
     spec_.inputs.push_back({bus::TopicId::kObstacleTrack, div.perception, true, false});
   }
+  spec_.parameters = {"position_control",
+                      "position_control.safety_filter",
+                      "position_control.disturbance_observer",
+                      "failsafe.position",
+                      "fixes",
+                      "chance_constraint",
+                      "obstacles",
+                      "goal",
+                      "vehicle"};
   for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
     index_[static_cast<std::uint32_t>(s.obstacles[i].id)] = i;
   }

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "node/topology.hpp"
+#include "scenario/declared_reader.hpp"
 
 namespace blf::scenario_detail {
 
@@ -124,30 +125,15 @@ FailsafeConfig read_failsafe(const Value& v) {
   const Map m = v.map({"attitude", "mixer", "position"});
   FailsafeConfig f;
   if (auto a = m.find("attitude")) {
-    const Map am =
-        a->map({"setpoint_timeout_s", "descend_after_s", "descend_rate_m_s", "descend_gain_1_s"});
-    am.get("setpoint_timeout_s", f.attitude_setpoint_timeout_s, gt(0));
-    am.get("descend_after_s", f.attitude_descend_after_s, gt(0));
-    am.get("descend_rate_m_s", f.descend_rate_m_s, ge(0));
-    am.get("descend_gain_1_s", f.descend_gain_1_s, gt(0));
+    const Map am = read_declared(*a, failsafe_attitude_params(), f);
     if (f.attitude_descend_after_s < f.attitude_setpoint_timeout_s) {
       if (am.has("descend_after_s")) am.at("descend_after_s").fail("must be >= setpoint_timeout_s");
       am.at("setpoint_timeout_s")
           .fail("must be <= descend_after_s (" + format_number(f.attitude_descend_after_s) + ")");
     }
   }
-  if (auto x = m.find("mixer")) {
-    const Map xm = x->map({"input_timeout_s", "motors_off_after_s"});
-    xm.get("input_timeout_s", f.mixer_input_timeout_s, gt(0));
-    xm.get("motors_off_after_s", f.mixer_motors_off_after_s, ge(0));
-  }
-  if (auto p = m.find("position")) {
-    const Map pm =
-        p->map({"track_hold_after_s", "stale_radius_growth_m_s", "stale_radius_max_growth_m"});
-    pm.get("track_hold_after_s", f.track_hold_after_s, gt(0));
-    pm.get("stale_radius_growth_m_s", f.stale_radius_growth_m_s, ge(0));
-    pm.get("stale_radius_max_growth_m", f.stale_radius_max_growth_m, ge(0));
-  }
+  if (auto x = m.find("mixer")) read_declared(*x, failsafe_mixer_params(), f);
+  if (auto p = m.find("position")) read_declared(*p, failsafe_position_params(), f);
   return f;
 }
 

@@ -42,6 +42,72 @@ std::string table(const ParamSet<T>& set) {
 
 }  // namespace
 
+const ParamSet<BlfGains>& blf_gain_params() {
+  using C = BlfGains;
+  static const ParamSet<C> set{
+      "position_control",
+      "BlfGains",
+      {
+          {"k1", &C::k1, "1/s", gt(0), "k_1", "(12b), (13e)"},
+          {"k2", &C::k2, "1/s", gt(0), "k_2", "(12a)"},
+          {"adapt_leak", &C::adapt_leak, "1/s", gt(0), "k_d", "leak of the adaptive law (14)"},
+          {"c1", &C::c1, "", gt(0), "c_1", "(12b)"},
+          {"c2", &C::c2, "", gt(0), "c_2", "(12a), (14)"},
+          {"alpha_d_m_s", &C::alpha_d, "m/s", gt(0), "α_d", "robust term of (12a), (14)"},
+          {"tau2_s", &C::tau2, "s", interval(0, true, 1, true), "τ_2",
+           "low-pass time constant of (9)"},
+          {"eps1", &C::eps1, "", gt(0), "ε_1", "Remark 5 regulariser"},
+          {"fq_hat0", &C::fq_hat0, "m/s²", ge(0), "f̂_q(0)", "initial estimate of (14)"},
+      }};
+  return set;
+}
+
+const ParamSet<FailsafeConfig>& failsafe_attitude_params() {
+  using C = FailsafeConfig;
+  static const ParamSet<C> set{
+      "failsafe.attitude",
+      "FailsafeConfig",
+      {
+          {"setpoint_timeout_s", &C::attitude_setpoint_timeout_s, "s", gt(0), "",
+           "an older AttitudeSetpoint is replaced by level hover"},
+          {"descend_after_s", &C::attitude_descend_after_s, "s", gt(0), "",
+           "at this age, descend (>= setpoint_timeout_s)"},
+          {"descend_rate_m_s", &C::descend_rate_m_s, "m/s", ge(0), "", "bounded descent speed"},
+          {"descend_gain_1_s", &C::descend_gain_1_s, "1/s", gt(0), "",
+           "gain of the vertical speed loop"},
+      }};
+  return set;
+}
+
+const ParamSet<FailsafeConfig>& failsafe_mixer_params() {
+  using C = FailsafeConfig;
+  static const ParamSet<C> set{"failsafe.mixer",
+                               "FailsafeConfig",
+                               {
+                                   {"input_timeout_s", &C::mixer_input_timeout_s, "s", gt(0), "",
+                                    "an older ThrustTorque gives hover thrust and zero torque"},
+                                   {"motors_off_after_s", &C::mixer_motors_off_after_s, "s", ge(0),
+                                    "", "at this age, stop the rotors (0: never)"},
+                               }};
+  return set;
+}
+
+const ParamSet<FailsafeConfig>& failsafe_position_params() {
+  using C = FailsafeConfig;
+  static const ParamSet<C> set{
+      "failsafe.position",
+      "FailsafeConfig",
+      {
+          {"track_hold_after_s", &C::track_hold_after_s, "s", gt(0), "",
+           "an older track is a worst-case obstacle and the vehicle holds"},
+          {"stale_radius_growth_m_s", &C::stale_radius_growth_m_s, "m/s", ge(0), "",
+           "R_i grows at this rate past the limit"},
+          {"stale_radius_max_growth_m", &C::stale_radius_max_growth_m, "m", ge(0), "",
+           "up to this much"},
+      }};
+  return set;
+}
+
 const ParamSet<SafetyFilterConfig>& safety_filter_params() {
   using C = SafetyFilterConfig;
   static const ParamSet<C> set{
@@ -100,12 +166,22 @@ const ParamSet<DisturbanceObserverConfig>& disturbance_observer_params() {
 }
 
 std::vector<std::string_view> declared_sections() {
-  return {safety_filter_params().section, disturbance_observer_params().section};
+  return {blf_gain_params().section,
+          safety_filter_params().section,
+          disturbance_observer_params().section,
+          failsafe_attitude_params().section,
+          failsafe_mixer_params().section,
+          failsafe_position_params().section};
 }
 
 std::string params_markdown(std::string_view section) {
+  if (section == blf_gain_params().section) return table(blf_gain_params());
   if (section == safety_filter_params().section) return table(safety_filter_params());
   if (section == disturbance_observer_params().section) return table(disturbance_observer_params());
+  for (const auto* f :
+       {&failsafe_attitude_params(), &failsafe_mixer_params(), &failsafe_position_params()}) {
+    if (section == f->section) return table(*f);
+  }
   throw std::invalid_argument("no declared parameters for '" + std::string(section) + "'");
 }
 

@@ -2,8 +2,8 @@
 // Declared parameters: one declaration per component, as PX4's *_params.yaml. A declaration
 // names the key, its unit, range, paper symbol and meaning, and binds it to a field of the typed
 // struct, whose member initializer is the default. The loader validates by it, and the tables
-// of docs/scenario_schema.md are generated from it (blf_params). Sections declared so far:
-// position_control.safety_filter and position_control.disturbance_observer.
+// of docs/scenario_schema.md are generated from it (blf_params). Declared so far: the BLF gains
+// of position_control, position_control.safety_filter and .disturbance_observer, and failsafe.
 #include <optional>
 #include <string>
 #include <string_view>
@@ -33,7 +33,12 @@ struct ParamSet {
   std::vector<Param<T>> params;
 };
 
+// position_control's numbers (its other keys are read by hand: velocity_mode, z2_0_m_s, ...).
+const ParamSet<BlfGains>& blf_gain_params();
 const ParamSet<SafetyFilterConfig>& safety_filter_params();
+const ParamSet<FailsafeConfig>& failsafe_attitude_params();
+const ParamSet<FailsafeConfig>& failsafe_mixer_params();
+const ParamSet<FailsafeConfig>& failsafe_position_params();
 const ParamSet<DisturbanceObserverConfig>& disturbance_observer_params();
 
 // The sections declared, and the markdown table of one (defaults from the struct), for the docs.

@@ -13,8 +13,8 @@
 #include <numbers>
 #include <sstream>
 
+#include "scenario/declared_reader.hpp"
 #include "scenario/faults_reader.hpp"
-#include "scenario/params.hpp"
 #include "scenario/yaml_reader.hpp"
 
 namespace blf {
@@ -31,6 +31,8 @@ using scenario_detail::ge;
 using scenario_detail::gt;
 using scenario_detail::interval;
 using scenario_detail::Map;
+using scenario_detail::read_auto_bool;
+using scenario_detail::read_declared;
 using scenario_detail::Value;
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
@@ -150,58 +152,24 @@ GoalConfig read_goal(const Value& v) {
   return g;
 }
 
-// enabled: auto | true | false; auto leaves the optional unset.
-std::optional<bool> read_auto_bool(const Value& v) {
-  const std::string mode = v.choice({"auto", "true", "false"});
-  return mode == "auto" ? std::nullopt : std::optional<bool>(mode == "true");
-}
-
-// A declared section (scenario/params.hpp): its keys, ranges and defaults come from the table.
-template <class T>
-T read_declared(const Value& v, const ParamSet<T>& set) {
-  std::vector<std::string_view> keys;
-  for (const Param<T>& p : set.params) keys.push_back(p.key);
-  const Map m = v.map(keys);
-  T out{};
-  for (const Param<T>& p : set.params) {
-    if (const auto* d = std::get_if<double T::*>(&p.field)) {
-      m.get(p.key, out.**d, p.range);
-    } else if (const auto* b = std::get_if<bool T::*>(&p.field)) {
-      m.get(p.key, out.**b);
-    } else if (auto e = m.find(p.key)) {
-      out.*std::get<std::optional<bool> T::*>(p.field) = read_auto_bool(*e);
-    }
-  }
-  return out;
-}
-
 // position_control; `defaults` receives obstacle_defaults (k2, c, exit_time_s).
 void read_position_control(const Value& v, Scenario& s, ObstacleConfig& defaults) {
-  const Map m = v.map({"velocity_mode", "k1", "k2", "adapt_leak", "c1", "c2", "alpha_d_m_s",
-                       "tau2_s", "eps1", "fq_hat0", "z2_0_m_s", "obstacle_defaults",
-                       "latency_compensation", "safety_filter", "disturbance_observer"});
+  BlfGains& g = s.blf;
+  const Map m = read_declared(v, blf_gain_params(), g,
+                              {"velocity_mode", "z2_0_m_s", "obstacle_defaults",
+                               "latency_compensation", "safety_filter", "disturbance_observer"});
   m.get("latency_compensation", s.position_options.latency_compensation);
   if (auto sf = m.find("safety_filter")) {
-    s.position_options.safety_filter = read_declared(*sf, safety_filter_params());
+    read_declared(*sf, safety_filter_params(), s.position_options.safety_filter);
   }
   if (auto dob = m.find("disturbance_observer")) {
-    s.position_options.disturbance_observer = read_declared(*dob, disturbance_observer_params());
+    read_declared(*dob, disturbance_observer_params(), s.position_options.disturbance_observer);
   }
   if (auto mode = m.find("velocity_mode")) {
     s.velocity_mode = mode->choice({"known", "unknown"}) == "unknown"
                           ? ObstacleVelocityMode::kUnknown
                           : ObstacleVelocityMode::kKnown;
   }
-  BlfGains& g = s.blf;
-  m.get("k1", g.k1, gt(0));
-  m.get("k2", g.k2, gt(0));
-  m.get("adapt_leak", g.adapt_leak, gt(0));
-  m.get("c1", g.c1, gt(0));
-  m.get("c2", g.c2, gt(0));
-  m.get("alpha_d_m_s", g.alpha_d, gt(0));
-  m.get("tau2_s", g.tau2, interval(0, true, 1, true));
-  m.get("eps1", g.eps1, gt(0));
-  m.get("fq_hat0", g.fq_hat0, ge(0));
   m.get("z2_0_m_s", g.z2_0);
   if (auto d = m.find("obstacle_defaults")) {
     const Map dm = d->map({"k2", "c", "exit_time_s"});

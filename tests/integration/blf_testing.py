@@ -20,9 +20,11 @@ _launches = [0]
 
 def fresh_domain():
     """A DDS domain no earlier launch of this test process, nor (very likely) of the previous
-    test process, used: a run must never discover the leftovers of another."""
+    test process, used: a run must never discover the leftovers of another. In 44..199: 42 and
+    43 belong to the bus and executor tests (which may run alongside under ctest -j), 200..230
+    to the namespace tests, and 0 to people's own launches."""
     _launches[0] += 1
-    return 1 + (os.getpid() * 7 + _launches[0] * 31) % 200
+    return 44 + (os.getpid() * 7 + _launches[0] * 31) % 156
 
 
 def alive(pid):

@@ -30,7 +30,8 @@ class BarrierMonitor : public node::Node {
              0.0,
              {{bus::TopicId::kVehicleState, div, false, false},
               {bus::TopicId::kObstacleTrack, loop_divisors(s.rates).perception, true, false}},
-             {bus::TopicId::kBarrierClearance}};
+             {bus::TopicId::kBarrierClearance},
+             {"obstacles"}};
     obstacle_m_.assign(s.obstacles.size(), Vec3::Zero());
     for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
       obstacle_m_[i] = s.obstacles[i].initial_position_m;

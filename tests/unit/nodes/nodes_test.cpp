@@ -2,12 +2,15 @@
 // given. No executor, no DDS: a node is called like a function.
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "node/msg_convert.hpp"
 #include "nodes/attitude_node.hpp"
 #include "nodes/mixer_node.hpp"
 #include "nodes/perception_node.hpp"
 #include "nodes/plant_node.hpp"
 #include "nodes/position_node.hpp"
+#include "scenario/params.hpp"
 #include "scenario/scenario.hpp"
 
 namespace blf {
@@ -144,6 +147,24 @@ TEST(MixerNode, StaleInputEngagesTheHoverFailsafe) {
   const double late = s.failsafe.mixer_input_timeout_s + 0.01;
   mx.step({1, late, false, 0, 0}, node::Inbox{}, out);
   EXPECT_EQ(mx.failsafe_state(), FailsafeState::kMixerHover);
+}
+
+TEST(Nodes, EveryDeclaredParameterSectionIsReadByANode) {
+  const Scenario s = s1();
+  nodes::PlantNode plant;
+  nodes::PerceptionNode perception;
+  nodes::PositionNode position;
+  nodes::AttitudeNode attitude;
+  nodes::MixerNode mixer;
+  std::set<std::string> read;
+  for (node::Node* n :
+       std::initializer_list<node::Node*>{&plant, &perception, &position, &attitude, &mixer}) {
+    n->configure(s);
+    read.insert(n->spec().parameters.begin(), n->spec().parameters.end());
+  }
+  for (std::string_view section : declared_sections()) {
+    EXPECT_TRUE(read.count(std::string(section))) << section << " is read by no node";
+  }
 }
 
 }  // namespace
