@@ -133,7 +133,7 @@ def parse_args(argv):
     return a
 
 
-RESTARTABLE = ["position_control", "attitude_control", "mixer", "perception"]
+RESTARTABLE = [n for n in SERVICES if n != CLOCK]  # every service but the clock
 
 
 def dds_environment():
@@ -144,10 +144,23 @@ def dds_environment():
     return env
 
 
+LIBC = ctypes.CDLL("libc.so.6", use_errno=True)  # loaded here: the child must not load it
+
+
 def die_with_parent():
-    """Runs in the child before exec: SIGTERM it if the launcher dies (no orphans)."""
-    libc = ctypes.CDLL("libc.so.6", use_errno=True)
-    libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    """Runs in the child before exec: SIGTERM it if the launcher dies (no orphans). The launcher
+    has threads (the status followers), so this does as little as it can: one prctl call."""
+    LIBC.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def scenario_digest(scenario, overrides):
+    """The digest every service of this flight puts in ServiceStatus (FNV-1a, 64 bit, of the
+    scenario file and each --set override after a NUL; services/common/service.cpp)."""
+    h = 14695981039346656037
+    for chunk in [pathlib.Path(scenario).read_bytes()] + [b"\0" + o.encode() for o in overrides]:
+        for c in chunk:
+            h = ((h ^ c) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
+    return h
 
 
 class Launcher:
@@ -160,6 +173,8 @@ class Launcher:
         self.out = pathlib.Path(args.out)
         self.env = dds_environment()
         self.status = {}  # service -> its latest ServiceStatus (a dict, from blf_status)
+        # Only this flight's statuses count: another flight on the domain has another digest.
+        self.digest = scenario_digest(args.scenario, args.set)
         self.status_lock = threading.Lock()
         self.monitors = []
 
@@ -182,7 +197,7 @@ class Launcher:
             # anyway); a monitor that cannot start is an error of its own.
             started.wait(10.0)
             if mon.poll() is not None:
-                sys.exit(f"launch: blf_status exited with code {mon.returncode}")
+                raise RuntimeError(f"blf_status exited with code {mon.returncode}")
 
     def follow(self, mon, vendor, started):
         for line in mon.stdout:
@@ -192,7 +207,8 @@ class Launcher:
                 continue
             if "monitor" in st:
                 started.set()
-            elif st.get("service") in self.a.services and st.get("vendor") == vendor:
+            elif (st.get("service") in self.a.services and st.get("vendor") == vendor
+                  and st.get("scenario_digest") == self.digest):
                 with self.status_lock:
                     self.status[st["service"]] = st
         started.set()
@@ -326,6 +342,11 @@ class Launcher:
             plant = self.procs.get(CLOCK)
             if plant is not None and plant.poll() is not None:
                 return self.finish_after_plant(plant.returncode)
+            for mon in self.monitors:
+                if mon.poll() is not None:
+                    self.say(f"blf_status (pid {mon.pid}) exited with code {mon.returncode}; "
+                             "without it no status is seen: stopping the run")
+                    return 4
             for name in self.procs:
                 if self.state_of(name) == "failed" and name not in restarting:
                     self.say(f"{name} reported FAILED; stopping the run:\n{self.tail(name)}")
@@ -351,7 +372,11 @@ class Launcher:
             time.sleep(0.05)
         bad = [(n, p.returncode) for n, p in self.procs.items()
                if p.returncode is not None and p.returncode != 0 and n != CLOCK]
-        if rc not in (0, 1):
+        # Exit 1 is a divergence, or a failure: its ServiceStatus tells them apart.
+        until = time.monotonic() + 1.0
+        while rc == 1 and self.state_of(CLOCK) != "failed" and time.monotonic() < until:
+            time.sleep(0.05)
+        if rc not in (0, 1) or self.state_of(CLOCK) == "failed":
             self.say(f"{CLOCK} failed with code {rc}:\n{self.tail(CLOCK)}")
             return 4
         for n, c in bad:
@@ -444,6 +469,9 @@ def main(argv):
         if rc == 0:
             launcher.say(f"all ready ({a.mode}); flying {a.scenario}")
             rc = launcher.supervise()
+    except RuntimeError as e:
+        launcher.say(str(e))
+        rc = 4
     finally:
         if launcher.interrupted:
             launcher.say("interrupted; stopping every service")

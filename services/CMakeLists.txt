@@ -12,8 +12,13 @@ target_link_libraries(blf_service PUBLIC blf_bus blf_runtime blf_outputs blf_nod
 add_executable(blf_inprocess inprocess_runner/main.cpp)
 target_link_libraries(blf_inprocess PRIVATE blf_outputs CLI11::CLI11 spdlog::spdlog blf_warnings)
 
-# One executable per service of the distributed system.
-foreach(svc plant_sim perception position_control attitude_control mixer)
+# One executable per flight node of the manifest ("// @node NAME ID clock|node" in
+# idl/blf_msgs.idl), each from services/NAME/main.cpp.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/idl/blf_msgs.idl)
+file(STRINGS ${PROJECT_SOURCE_DIR}/idl/blf_msgs.idl blf_node_lines
+     REGEX "^// @node [a-z_0-9]+ [0-9]+ (clock|node)$")
+foreach(line ${blf_node_lines})
+  string(REGEX REPLACE "^// @node ([a-z_0-9]+) .*" "\\1" svc "${line}")
   add_executable(${svc} ${svc}/main.cpp)
   target_link_libraries(${svc} PRIVATE blf_service blf_warnings)
 endforeach()

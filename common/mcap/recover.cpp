@@ -157,10 +157,12 @@ Recovery recover(const std::string& damaged, const std::string& out_path) {
         case Op::kChunk:
           h = read_chunk(content, off, std::uint64_t{1} << 32, scratch, p);
           break;
+        case Op::kMetadata:  // kept: a recording's scenario (docs/recording.md)
+          parse_metadata(content, c);
+          break;
         default:
           if (op < 0x10 && op != static_cast<std::uint8_t>(Op::kMessageIndex) &&
-              op != static_cast<std::uint8_t>(Op::kAttachment) &&
-              op != static_cast<std::uint8_t>(Op::kMetadata))
+              op != static_cast<std::uint8_t>(Op::kAttachment))
             throw McapError(off, std::string(op_name(op)) + " record in the data section");
       }
     } catch (const McapError& e) {
@@ -172,6 +174,10 @@ Recovery recover(const std::string& damaged, const std::string& out_path) {
         op == static_cast<std::uint8_t>(Op::kChannel)) {
       o.sink.write(prefix);
       o.sink.write(content);
+    } else if (op == static_cast<std::uint8_t>(Op::kMetadata)) {
+      o.sink.write(prefix);
+      o.sink.write(content);
+      ++o.stats.metadata_count;
     } else if (op == static_cast<std::uint8_t>(Op::kMessage)) {
       o.sink.write(prefix);
       o.sink.write(content);
@@ -200,7 +206,7 @@ Recovery recover(const std::string& damaged, const std::string& out_path) {
       ++rec.chunks_kept;
       rec.messages_kept += p.count;
     } else if (op != static_cast<std::uint8_t>(Op::kMessageIndex)) {
-      ++rec.records_skipped;  // attachments, metadata, unknown records
+      ++rec.records_skipped;  // attachments, unknown records
     }
     off += kRecordPrefix + len;
   }

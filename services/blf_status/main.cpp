@@ -63,7 +63,8 @@ int main(int argc, char** argv) {
             {"heartbeat", st.heartbeat},
             {"last_sim_step", st.last_sim_step},
             {"last_sim_time_s", st.last_sim_time_s},
-            {"run_duration_s", st.run_duration_s}};
+            {"run_duration_s", st.run_duration_s},
+            {"scenario_digest", st.scenario_digest}};
         std::printf("%s\n", j.dump().c_str());
         std::fflush(stdout);
         if (until_finished && n != nullptr && n->role == topology::Role::kClock && st.state >= 3) {

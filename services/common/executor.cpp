@@ -159,8 +159,7 @@ int run_node(const std::string& name, node::Node& n, int argc, char** argv,
       n.configure(s.scenario());
       node::check_against_topology(n.spec(), Topology::standard());
     } catch (const std::invalid_argument& e) {
-      spdlog::error("{}", e.what());
-      s.set_state(ServiceState::kFailed);
+      spdlog::error("{}", e.what());  // bad input (exit 2), as a bad scenario file is
       return 2;
     }
     if (hooks.configured) hooks.configured(s);

@@ -30,12 +30,18 @@ class LockstepExecutor : public Executor {
     }
     if (is_clock()) {
       // The last samples must reach every reader (the recorder included) before FINISHED ends
-      // the run and this process deletes its writers.
+      // the run and this process deletes its writers. (Not when asked to stop: the launcher
+      // gives 5 s before SIGKILL.)
       for (auto& out : ports_.outputs) {
+        if (runtime::stop_requested()) break;
         if (!out->wait_acknowledged(std::chrono::seconds(2))) {
           spdlog::warn("the last {} not acknowledged within 2 s", bus::topic_name(out->topic()));
         }
       }
+    } else if (ports_.inputs.empty()) {
+      // Nothing to wait for (perception without obstacles): it ran through at once, and stays
+      // until the plant has finished however long the flight takes.
+      while (!stopping()) runtime::sleep_until_ns(runtime::monotonic_ns() + 50'000'000);
     } else {
       s_.linger();
     }

@@ -98,8 +98,10 @@ class RealTimeExecutor : public Executor {
         ready = ready && in->received_all();
       }
       links_.deliver(now);
-      // A node without inputs (perception without obstacles) has nothing to do.
-      if (clock_in != nullptr && ready) {
+      // A node without inputs (perception without obstacles) has nothing to do; the others wait
+      // until their clock input has come through its link once.
+      ready = ready && clock_in != nullptr && links_.last_delivered(clock_in->spec().topic);
+      if (ready) {
         const msg::Provenance& c = clock_in->newest();
         // The node's time: its clock input's newest, advanced by the wall time since it came.
         const double t = c.sim_time_s + static_cast<double>(now - c.state_wall_time_ns) * 1e-9;

@@ -5,6 +5,16 @@
 
 namespace blf::svc {
 
+std::uint64_t scenario_digest(const std::string& text, const std::vector<std::string>& overrides) {
+  std::uint64_t h = 14695981039346656037ull;  // FNV-1a, 64 bit
+  auto mix = [&](const std::string& bytes) {
+    for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+  };
+  mix(text);
+  for (const std::string& o : overrides) mix(std::string(1, '\0') + o);
+  return h;
+}
+
 void EventCounters::on_event(const bus::Event& e) {
   if (e.kind == bus::EventKind::kMatched) return;  // informational only
   // A writer coming alive (at discovery) is normal; losing one is what deserves a warning.
@@ -97,13 +107,7 @@ Service::Service(const std::string& node_name, int argc, char** argv,
     std::ifstream in(scenario_file, std::ios::binary);
     scenario_text_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
     overrides_ = overrides;
-    std::uint64_t h = 14695981039346656037ull;  // FNV-1a, 64 bit
-    auto mix = [&](const std::string& bytes) {
-      for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
-    };
-    mix(scenario_text_);
-    for (const std::string& o : overrides_) mix(std::string(1, '\0') + o);
-    scenario_digest_ = h;
+    scenario_digest_ = svc::scenario_digest(scenario_text_, overrides_);
     if (validate_only) {
       std::printf("%s: valid\n", scenario_file.c_str());
       return;  // not runnable, exit code 0
@@ -213,6 +217,7 @@ bool Service::plant_finished() {
   while (status_reader_->take(st)) {
     const NodeDecl* from = Topology::standard().node(st.service);
     if (from != nullptr && from->role == topology::Role::kClock &&
+        st.scenario_digest == scenario_digest_ &&
         (st.state == static_cast<std::uint8_t>(ServiceState::kFinished) ||
          st.state == static_cast<std::uint8_t>(ServiceState::kFailed))) {
       plant_finished_ = true;

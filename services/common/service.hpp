@@ -35,6 +35,10 @@ enum class ServiceState : std::uint8_t {
   kFailed = 4,
 };
 
+// The digest of a resolved scenario in ServiceStatus: FNV-1a (64 bit) of the file's text, then of
+// each --set override after a NUL (deploy/launch.py computes the same).
+std::uint64_t scenario_digest(const std::string& text, const std::vector<std::string>& overrides);
+
 // Thrown when a lockstep input does not arrive in time, or the run must end.
 class ServiceError : public std::runtime_error {
  public:

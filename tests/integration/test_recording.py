@@ -121,6 +121,9 @@ class Recording(unittest.TestCase):
         self.assertEqual(rc, 0, out)
         rc, out = rec("info", fixed)
         self.assertEqual(rc, 0, out)
+        rc, out = rec("scenario", fixed)  # the recovered file still says what it flew
+        self.assertEqual(rc, 0, out)
+        self.assertIn(S1.read_text(), out)
 
 
 class KilledRecorder(unittest.TestCase):

@@ -41,10 +41,14 @@ struct Peers {
     }
     return false;
   }
+  // The plant of this flight (same scenario digest) has finished: the node's run ends.
   void plant_finished() {
+    std::ifstream f(kS1, std::ios::binary);
+    const std::string text{std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
     msg::ServiceStatus st{};
     st.service = Topology::standard().node("plant_sim")->id;
     st.state = static_cast<std::uint8_t>(ServiceState::kFinished);
+    st.scenario_digest = scenario_digest(text, {"duration_s=0.01"});
     status.write(st);
   }
   std::unique_ptr<bus::Participant> p;
