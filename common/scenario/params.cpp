@@ -42,6 +42,48 @@ std::string table(const ParamSet<T>& set) {
 
 }  // namespace
 
+const ParamSet<LoopRates>& rate_params() {
+  using C = LoopRates;
+  static const ParamSet<C> set{
+      "rates",
+      "LoopRates",
+      {
+          {"plant_hz", &C::plant_hz, "Hz", gt(0), "", "plant integration step and VehicleState"},
+          {"attitude_hz", &C::attitude_hz, "Hz", gt(0), "", "AMFC loop; divides plant_hz"},
+          {"position_hz", &C::position_hz, "Hz", gt(0), "", "BLF loop; divides plant_hz"},
+          {"perception_hz", &C::perception_hz, "Hz", gt(0), "",
+           "obstacle track updates; divides plant_hz"},
+      }};
+  return set;
+}
+
+const ParamSet<GoalConfig>& goal_params() {
+  using C = GoalConfig;
+  static const ParamSet<C> set{
+      "goal",
+      "GoalConfig",
+      {
+          {"waypoint_tolerance_m", &C::waypoint_tolerance_m, "m", gt(0), "Remark 1",
+           "advance to the next waypoint when closer than this"},
+          {"goal_tolerance_m", &C::goal_tolerance_m, "m", gt(0), "",
+           "time_to_goal_s counts from within this"},
+      }};
+  return set;
+}
+
+const ParamSet<AmfcParams>& amfc_params() {
+  using C = AmfcParams;
+  static const ParamSet<C> set{"attitude_control",
+                               "AmfcParams",
+                               {
+                                   {"beta1", &C::beta1, "", gt(0), "β̃_1", "leakage of Ĝ (33)"},
+                                   {"beta2", &C::beta2, "", gt(0), "β̃_2", "leakage of v̂ (33)"},
+                                   {"euler_p_gain_1_s", &C::euler_p_gain, "1/s", gt(0), "K_p",
+                                    "Φ̇_d = K_p (Φ_d − Φ) (docs/fixes.md, fix 3)"},
+                               }};
+  return set;
+}
+
 const ParamSet<BlfGains>& blf_gain_params() {
   using C = BlfGains;
   static const ParamSet<C> set{
@@ -166,7 +208,10 @@ const ParamSet<DisturbanceObserverConfig>& disturbance_observer_params() {
 }
 
 std::vector<std::string_view> declared_sections() {
-  return {blf_gain_params().section,
+  return {rate_params().section,
+          goal_params().section,
+          blf_gain_params().section,
+          amfc_params().section,
           safety_filter_params().section,
           disturbance_observer_params().section,
           failsafe_attitude_params().section,
@@ -175,6 +220,9 @@ std::vector<std::string_view> declared_sections() {
 }
 
 std::string params_markdown(std::string_view section) {
+  if (section == rate_params().section) return table(rate_params());
+  if (section == goal_params().section) return table(goal_params());
+  if (section == amfc_params().section) return table(amfc_params());
   if (section == blf_gain_params().section) return table(blf_gain_params());
   if (section == safety_filter_params().section) return table(safety_filter_params());
   if (section == disturbance_observer_params().section) return table(disturbance_observer_params());

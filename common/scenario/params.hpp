@@ -2,8 +2,9 @@
 // Declared parameters: one declaration per component, as PX4's *_params.yaml. A declaration
 // names the key, its unit, range, paper symbol and meaning, and binds it to a field of the typed
 // struct, whose member initializer is the default. The loader validates by it, and the tables
-// of docs/scenario_schema.md are generated from it (blf_params). Declared so far: the BLF gains
-// of position_control, position_control.safety_filter and .disturbance_observer, and failsafe.
+// of docs/scenario_schema.md are generated from it (blf_params). Declared so far: rates, the
+// numbers of goal, position_control and attitude_control, position_control.safety_filter and
+// .disturbance_observer, and failsafe.
 #include <optional>
 #include <string>
 #include <string_view>
@@ -33,6 +34,10 @@ struct ParamSet {
   std::vector<Param<T>> params;
 };
 
+const ParamSet<LoopRates>& rate_params();
+// goal's and attitude_control's numbers (their vectors and lists are read by hand).
+const ParamSet<GoalConfig>& goal_params();
+const ParamSet<AmfcParams>& amfc_params();
 // position_control's numbers (its other keys are read by hand: velocity_mode, z2_0_m_s, ...).
 const ParamSet<BlfGains>& blf_gain_params();
 const ParamSet<SafetyFilterConfig>& safety_filter_params();

@@ -79,11 +79,9 @@ Signal3 read_signal(const Value& v) {
 }
 
 LoopRates read_rates(const Value& v) {
-  const Map m = v.map({"plant_hz", "attitude_hz", "position_hz", "perception_hz"});
   LoopRates r;
-  m.get("plant_hz", r.plant_hz, gt(0));
+  const Map m = read_declared(v, rate_params(), r);
   const auto check_divides = [&](const char* key, double& out) {
-    m.get(key, out, gt(0));
     const double ratio = r.plant_hz / out;
     if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-9 * ratio) {
       throw ScenarioError(m.self().origin(), m.self().path() + "." + key,
@@ -139,13 +137,11 @@ QuadState read_initial_state(const Value& v) {
 }
 
 GoalConfig read_goal(const Value& v) {
-  const Map m = v.map({"waypoints_m", "waypoint_tolerance_m", "goal_tolerance_m", "yaw_deg"});
   GoalConfig g;
+  const Map m = read_declared(v, goal_params(), g, {"waypoints_m", "yaw_deg"});
   const Value wps = m.at("waypoints_m");
   for (const Value& w : wps.list()) g.waypoints_m.push_back(w.vec3());
   if (g.waypoints_m.empty()) wps.fail("must contain at least one waypoint (the last is the goal)");
-  m.get("waypoint_tolerance_m", g.waypoint_tolerance_m, gt(0));
-  m.get("goal_tolerance_m", g.goal_tolerance_m, gt(0));
   double yaw_deg = g.yaw_rad / kDegToRad;
   m.get("yaw_deg", yaw_deg);
   g.yaw_rad = yaw_deg * kDegToRad;
@@ -210,16 +206,14 @@ ObstacleConfig read_obstacle(const Value& v, const ObstacleConfig& defaults) {
 }
 
 AmfcParams read_attitude_control(const Value& v, Scenario& s) {
-  const Map m = v.map({"q_diag", "gamma1_diag", "gamma2_diag", "beta1", "beta2", "euler_p_gain_1_s",
-                       "p0_diag", "thrust_projection"});
-  if (auto tp = m.find("thrust_projection")) s.thrust_projection = read_auto_bool(*tp);
   AmfcParams a;
+  const Map m =
+      read_declared(v, amfc_params(), a,
+                    {"q_diag", "gamma1_diag", "gamma2_diag", "p0_diag", "thrust_projection"});
+  if (auto tp = m.find("thrust_projection")) s.thrust_projection = read_auto_bool(*tp);
   m.get("q_diag", a.q_diag, gt(0));
   m.get("gamma1_diag", a.gamma1_diag, gt(0));
   m.get("gamma2_diag", a.gamma2_diag, gt(0));
-  m.get("beta1", a.beta1, gt(0));
-  m.get("beta2", a.beta2, gt(0));
-  m.get("euler_p_gain_1_s", a.euler_p_gain, gt(0));
   m.get("p0_diag", a.p0_diag, ge(0));
   a.euler_accel_feedforward = false;  // the runner derives it from fixes
   return a;
