@@ -78,12 +78,16 @@ set(BLF_BUS_TEST_ENV
   "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/dds/fastdds_loopback.xml"
   "SKIP_DEFAULT_XML_FILE=1"
   "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/deploy/dds/cyclonedds_loopback.xml")
-file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bus_tests_env.cmake
-  "if(bus_tests_TESTS)\n"
-  "  set_tests_properties(\${bus_tests_TESTS} PROPERTIES ENVIRONMENT \"${BLF_BUS_TEST_ENV}\")\n"
-  "endif()\n")
-set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
-             ${CMAKE_CURRENT_BINARY_DIR}/bus_tests_env.cmake)
+# Gives every case gtest_discover_tests found in `target` the loopback configurations.
+function(blf_loopback_env target)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/${target}_env.cmake
+    "if(${target}_TESTS)\n"
+    "  set_tests_properties(\${${target}_TESTS} PROPERTIES ENVIRONMENT \"${BLF_BUS_TEST_ENV}\")\n"
+    "endif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
+               ${CMAKE_CURRENT_BINARY_DIR}/${target}_env.cmake)
+endfunction()
+blf_loopback_env(bus_tests)
 
 # The distributed executors with the test as the node's peers (real DDS, loopback, domain 43).
 add_executable(executor_tests unit/services/executor_test.cpp)
@@ -92,12 +96,7 @@ target_compile_definitions(executor_tests PRIVATE
   BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
 gtest_discover_tests(executor_tests DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS bus TIMEOUT 60 RESOURCE_LOCK blf_dds_domain_43)
-file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/executor_tests_env.cmake
-  "if(executor_tests_TESTS)\n"
-  "  set_tests_properties(\${executor_tests_TESTS} PROPERTIES ENVIRONMENT \"${BLF_BUS_TEST_ENV}\")\n"
-  "endif()\n")
-set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
-             ${CMAKE_CURRENT_BINARY_DIR}/executor_tests_env.cmake)
+blf_loopback_env(executor_tests)
 
 # The distributed system through deploy/launch.sh: real processes, real DDS, loopback only.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
