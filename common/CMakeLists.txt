@@ -34,7 +34,8 @@ target_link_libraries(blf_node PUBLIC blf_sim blf_topology blf_fault blf_msgs PR
 
 # Scenario files -> typed configuration (reads files; kept apart from the math).
 add_library(blf_scenario scenario/scenario.cpp scenario/yaml_reader.cpp scenario/faults_reader.cpp
-                         scenario/params.cpp)
+                         scenario/declared_reader.cpp scenario/params.cpp
+                         scenario/params_plant.cpp scenario/params_control.cpp)
 target_link_libraries(blf_scenario PUBLIC blf_model blf_control blf_fault
                                    PRIVATE blf_topology yaml-cpp blf_warnings)
 

@@ -9,6 +9,7 @@ add_executable(unit_tests
   unit/control/safety_filter_test.cpp unit/control/state_predictor_test.cpp
   unit/estimation/cv_kalman_test.cpp unit/estimation/force_disturbance_observer_test.cpp
   unit/scenario/scenario_test.cpp
+  unit/scenario/params_test.cpp
   unit/fault/fault_model_test.cpp
   unit/mcap/mcap_test.cpp
   unit/node/topology_test.cpp unit/node/node_links_test.cpp unit/node/inprocess_executor_test.cpp

@@ -22,7 +22,7 @@ void PlantNode::configure(const Scenario& s) {
       0.0,
       {{bus::TopicId::kRotorCommand, div_.attitude, false, false}},
       {bus::TopicId::kVehicleState, bus::TopicId::kObstacleTruth, bus::TopicId::kNavigationGoal},
-      {"vehicle", "initial_state", "disturbance", "goal", "obstacles", "fixes", "rates"}};
+      {"vehicle", "initial_state", "disturbance", "goal", "obstacles", "fixes", "rates", "output"}};
 }
 
 void PlantNode::mission(const node::StepContext& ctx, node::Outbox& out) {

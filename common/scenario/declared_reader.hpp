@@ -1,7 +1,8 @@
 #pragma once
-// Reads a declared section (scenario/params.hpp) of a scenario file: the keys, ranges and
-// defaults come from its declaration. Private to the loader.
+// Reads declared sections (scenario/params.hpp) of a scenario file: the keys, types, ranges and
+// defaults come from their declarations. Private to the loader.
 #include <initializer_list>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -11,28 +12,63 @@
 namespace blf::scenario_detail {
 
 // enabled: auto | true | false; auto leaves the optional unset.
-inline std::optional<bool> read_auto_bool(const Value& v) {
-  const std::string mode = v.choice({"auto", "true", "false"});
-  return mode == "auto" ? std::nullopt : std::optional<bool>(mode == "true");
+std::optional<bool> read_auto_bool(const Value& v);
+// A 3x3 matrix, symmetric and positive definite (strict) or positive semi-definite.
+Mat3 read_covariance_like(const Value& v, bool strict);
+// An integer within `r` (and within int).
+int read_int(const Value& v, const Range& r);
+
+// Reads each declared key of `set` present in `m` into `out`; absent keys keep out's values, and
+// an absent required key is an error.
+template <class T>
+void read_keys(const Map& m, const ParamSet<T>& set, T& out) {
+  for (const Param<T>& p : set.params) {
+    const std::optional<Value> v = p.required ? std::optional<Value>(m.at(p.key)) : m.find(p.key);
+    if (!v) continue;
+    std::visit(
+        [&](const auto& field) {
+          using F = std::remove_cvref_t<decltype(field)>;
+          if constexpr (std::is_same_v<F, double T::*>) {
+            out.*field = v->number(p.range) * p.scale;
+          } else if constexpr (std::is_same_v<F, int T::*>) {
+            out.*field = read_int(*v, p.range);
+          } else if constexpr (std::is_same_v<F, bool T::*>) {
+            out.*field = v->boolean();
+          } else if constexpr (std::is_same_v<F, std::optional<bool> T::*>) {
+            out.*field = read_auto_bool(*v);
+          } else if constexpr (std::is_same_v<F, Vec3 T::*>) {
+            out.*field = v->vec3(p.range) * p.scale;
+          } else if constexpr (std::is_same_v<F, MatrixField<T>>) {
+            out.*(field.field) =
+                read_covariance_like(*v, field.kind == MatrixKind::kPositiveDefinite);
+          } else {
+            field.read(*v, out);
+          }
+        },
+        p.field);
+  }
 }
 
-// Reads every declared key of `v` into `out` (absent keys keep out's values) and returns the map
-// for the caller's `other_keys`, which the section also allows.
+// Opens `v` as a map that allows the keys of every set, then `other_keys` (sub-sections).
+template <class... T>
+Map open_declared(const Value& v, std::initializer_list<std::string_view> other_keys,
+                  const ParamSet<T>&... sets) {
+  std::vector<std::string_view> keys;
+  (
+      [&] {
+        for (const auto& p : sets.params) keys.push_back(p.key);
+      }(),
+      ...);
+  keys.insert(keys.end(), other_keys.begin(), other_keys.end());
+  return v.map(keys);
+}
+
+// One set: opens the map, reads it into `out` and returns the map for the other keys.
 template <class T>
 Map read_declared(const Value& v, const ParamSet<T>& set, T& out,
                   std::initializer_list<std::string_view> other_keys = {}) {
-  std::vector<std::string_view> keys(other_keys);
-  for (const Param<T>& p : set.params) keys.push_back(p.key);
-  const Map m = v.map(keys);
-  for (const Param<T>& p : set.params) {
-    if (const auto* d = std::get_if<double T::*>(&p.field)) {
-      m.get(p.key, out.**d, p.range);
-    } else if (const auto* b = std::get_if<bool T::*>(&p.field)) {
-      m.get(p.key, out.**b);
-    } else if (auto e = m.find(p.key)) {
-      out.*std::get<std::optional<bool> T::*>(p.field) = read_auto_bool(*e);
-    }
-  }
+  const Map m = open_declared(v, other_keys, set);
+  read_keys(m, set, out);
   return m;
 }
 

@@ -112,12 +112,8 @@ fault::LinkFaultSpec read_link(const Value& v) {
 }  // namespace
 
 fault::FaultConfig read_faults(const Value& v) {
-  const Map m = v.map({"seed", "links"});
   fault::FaultConfig c;
-  if (auto s = m.find("seed")) c.seed = s->unsigned_integer();
-  if (auto links = m.find("links")) {
-    for (const Value& item : links->list()) c.links.push_back(read_link(item));
-  }
+  read_declared(v, fault_params(), c);
   return c;
 }
 
@@ -138,3 +134,37 @@ FailsafeConfig read_failsafe(const Value& v) {
 }
 
 }  // namespace blf::scenario_detail
+
+namespace blf {
+
+const ParamSet<fault::FaultConfig>& fault_params() {
+  using C = fault::FaultConfig;
+  using scenario_detail::Value;
+  static const ParamSet<C> set{
+      "faults",
+      "fault::FaultConfig",
+      {
+          {"seed",
+           CustomField<C>{"integer", [](const Value& v, C& c) { c.seed = v.unsigned_integer(); },
+                          [](const C&) { return std::string("the scenario's `seed`"); }},
+           "",
+           {},
+           "",
+           "0 means the scenario's `seed`"},
+          {"links",
+           CustomField<C>{"list",
+                          [](const Value& v, C& c) {
+                            for (const Value& item : v.list()) {
+                              c.links.push_back(scenario_detail::read_link(item));
+                            }
+                          },
+                          [](const C&) { return std::string("none"); }},
+           "",
+           {},
+           "",
+           "one fault spec per link, `faults.links[i]` below"},
+      }};
+  return set;
+}
+
+}  // namespace blf

@@ -162,8 +162,22 @@ TEST(Nodes, EveryDeclaredParameterSectionIsReadByANode) {
     n->configure(s);
     read.insert(n->spec().parameters.begin(), n->spec().parameters.end());
   }
+  // A node that reads a section reads its sub-sections ("fixes" -> "fixes.thrust_floor",
+  // "obstacles" -> "obstacles[].radius_variation"). The top level and `faults` are the
+  // executors' (the clock's duration, the fault links).
+  const auto is_read = [&](std::string_view section) {
+    if (section == "(top level)" || section == "faults") return true;
+    for (const std::string& r : read) {
+      if (section == r) return true;
+      if (section.size() > r.size() && section.substr(0, r.size()) == r &&
+          (section[r.size()] == '.' || section[r.size()] == '[')) {
+        return true;
+      }
+    }
+    return false;
+  };
   for (std::string_view section : declared_sections()) {
-    EXPECT_TRUE(read.count(std::string(section))) << section << " is read by no node";
+    EXPECT_TRUE(is_read(section)) << section << " is read by no node";
   }
 }
 

@@ -520,7 +520,7 @@ TEST(ScenarioOverrides, CreatedUnknownKeyIsRejected) {
             "fixes.thrust_flor: unknown key (did you mean 'thrust_floor'?)");
   EXPECT_EQ(s1_error({"obstacles.1.colour=red"}),
             "obstacles[1].colour: unknown key (allowed here: id, initial_position_m, velocity_m_s, "
-            "safety_radius_m, radius_variation, semi_axes_m, position_cov_m2, k2, c, exit_time_s)");
+            "safety_radius_m, semi_axes_m, position_cov_m2, k2, c, exit_time_s, radius_variation)");
 }
 
 TEST(ScenarioOverrides, Malformed) {
