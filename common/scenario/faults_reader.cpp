@@ -57,15 +57,10 @@ fault::LatencySpec read_latency(const Value& v) {
 }
 
 fault::LinkFaultSpec read_link(const Value& v) {
-  const Map m =
-      v.map({"topic", "writer", "reader", "latency_ms", "drop_probability", "burst", "outages",
-             "duplicate_probability", "reorder_probability", "reorder_delay_ms"});
   fault::LinkFaultSpec l;
-  const Value topic = m.at("topic");
-  l.topic = topic.string();
+  const Map m = read_declared(v, link_fault_params(), l, {"burst"});
   std::string writer;
   bool known_topic = false, known_reader = false;
-  if (auto r = m.find("reader")) l.reader = r->string();
   for (const LinkDecl& n : fault_links()) {
     if (l.topic != n.topic) continue;
     known_topic = true;
@@ -78,34 +73,17 @@ fault::LinkFaultSpec read_link(const Value& v) {
       if (names.find(n.topic) == std::string::npos)
         names += std::string(names.empty() ? "" : ", ") + n.topic;
     }
-    topic.fail("no fault can act on '" + l.topic + "' (one of: " + names + ")");
+    m.at("topic").fail("no fault can act on '" + l.topic + "' (one of: " + names + ")");
   }
   if (!known_reader) m.at("reader").fail("'" + l.reader + "' does not read " + l.topic);
   if (auto w = m.find("writer")) {
     if (w->string() != writer) w->fail(l.topic + " is written by " + writer);
   }
-  if (auto lat = m.find("latency_ms")) l.latency = read_latency(*lat);
-  m.get("drop_probability", l.drop_probability, kProbability);
   if (auto b = m.find("burst")) {
-    const Map bm = b->map({"p_good_to_bad", "p_bad_to_good", "loss_in_good", "loss_in_bad"});
     fault::BurstLossSpec bs;
-    bs.p_good_to_bad = bm.at("p_good_to_bad").number(kProbability);
-    bs.p_bad_to_good = bm.at("p_bad_to_good").number(interval(0, true, 1, false));
-    bm.get("loss_in_good", bs.loss_in_good, kProbability);
-    bm.get("loss_in_bad", bs.loss_in_bad, kProbability);
+    read_declared(*b, burst_loss_params(), bs);
     l.burst = bs;
   }
-  if (auto o = m.find("outages")) {
-    for (const Value& w : o->list()) {
-      const Map wm = w.map({"start_s", "duration_s"});
-      l.outages.push_back({wm.at("start_s").number(ge(0)), wm.at("duration_s").number(gt(0))});
-    }
-  }
-  m.get("duplicate_probability", l.duplicate_probability, kProbability);
-  m.get("reorder_probability", l.reorder_probability, kProbability);
-  double reorder_ms = l.reorder_delay_s / kMs;
-  m.get("reorder_delay_ms", reorder_ms, gt(0));
-  l.reorder_delay_s = reorder_ms * kMs;
   return l;
 }
 
@@ -136,6 +114,88 @@ FailsafeConfig read_failsafe(const Value& v) {
 }  // namespace blf::scenario_detail
 
 namespace blf {
+
+using scenario_detail::ge;
+using scenario_detail::gt;
+using scenario_detail::interval;
+
+const ParamSet<fault::LinkFaultSpec>& link_fault_params() {
+  using C = fault::LinkFaultSpec;
+  using scenario_detail::kProbability;
+  using scenario_detail::Value;
+  static const ParamSet<C> set{
+      "faults.links[]",
+      "fault::LinkFaultSpec",
+      {
+          {"topic",
+           CustomField<C>{"string", [](const Value& v, C& l) { l.topic = v.string(); }, nullptr},
+           "",
+           {},
+           "",
+           "a stream of the manifest (idl/blf_msgs.idl) that a node reads",
+           kRequired},
+          {"reader",
+           CustomField<C>{"string", [](const Value& v, C& l) { l.reader = v.string(); },
+                          [](const C&) { return std::string("every reader"); }},
+           "",
+           {},
+           "",
+           "a node that reads the topic"},
+          {"writer",
+           CustomField<C>{"string", [](const Value& v, C&) { v.string(); }, nullptr},
+           "",
+           {},
+           "",
+           "the topic's writer; checked, not stored"},
+          {"latency_ms",
+           CustomField<C>{
+               "number, `{uniform: [min, max]}` or `{normal: {mean, stddev, floor}}`",
+               [](const Value& v, C& l) { l.latency = scenario_detail::read_latency(v); },
+               [](const C&) { return std::string("0"); }},
+           "ms",
+           {},
+           "",
+           "each >= 0; max >= min"},
+          {"drop_probability", &C::drop_probability, "", kProbability, "", "Bernoulli loss"},
+          {"outages",
+           CustomField<C>{"list of `{start_s, duration_s}`",
+                          [](const Value& v, C& l) {
+                            for (const Value& w : v.list()) {
+                              const scenario_detail::Map wm = w.map({"start_s", "duration_s"});
+                              l.outages.push_back({wm.at("start_s").number(ge(0)),
+                                                   wm.at("duration_s").number(gt(0))});
+                            }
+                          },
+                          [](const C&) { return std::string("none"); }},
+           "s",
+           {},
+           "",
+           "start >= 0, duration > 0; nothing is delivered inside"},
+          {"duplicate_probability", &C::duplicate_probability, "", kProbability, "",
+           "a second copy right after the first"},
+          {"reorder_probability", &C::reorder_probability, "", kProbability, "",
+           "held back by reorder_delay_ms more than its latency"},
+          {"reorder_delay_ms", &C::reorder_delay_s, "ms", gt(0), "", "", false, 1e-3},
+      }};
+  return set;
+}
+
+const ParamSet<fault::BurstLossSpec>& burst_loss_params() {
+  using C = fault::BurstLossSpec;
+  using scenario_detail::kProbability;
+  static const ParamSet<C> set{
+      "faults.links[].burst",
+      "fault::BurstLossSpec",
+      {
+          {"p_good_to_bad", &C::p_good_to_bad, "", kProbability, "",
+           "Gilbert-Elliott: per sample, good to bad", kRequired},
+          {"p_bad_to_good", &C::p_bad_to_good, "", interval(0, true, 1, false), "",
+           "per sample, bad to good", kRequired},
+          {"loss_in_good", &C::loss_in_good, "", kProbability, "", ""},
+          {"loss_in_bad", &C::loss_in_bad, "", kProbability, "", ""},
+      }};
+  return set;
+}
 
 const ParamSet<fault::FaultConfig>& fault_params() {
   using C = fault::FaultConfig;

@@ -120,6 +120,7 @@ const std::vector<SectionRows>& registry() {
     };
     for (const ParamSet<FixesConfig>* f : fix_params()) out.push_back(entry(*f));
     for (SectionRows e : {entry(chance_params()), entry(perception_params()), entry(fault_params()),
+                          entry(link_fault_params()), entry(burst_loss_params()),
                           entry(failsafe_attitude_params()), entry(failsafe_mixer_params()),
                           entry(failsafe_position_params()), entry(output_params())}) {
       out.push_back(std::move(e));

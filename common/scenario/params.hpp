@@ -3,8 +3,7 @@
 // names the key, its type, unit, range, paper symbol and meaning, and binds it to a field of the
 // typed struct, whose member initializer is the default. The loader reads and validates by it,
 // and the tables of docs/scenario_schema.md are generated from it (blf_params). Every section of
-// the scenario file is declared here except `faults.links[]` (docs/faults.md), whose latency
-// distributions and topic names have readers of their own (faults_reader.cpp).
+// the scenario file is declared.
 #include <numbers>
 #include <optional>
 #include <string>
@@ -88,6 +87,8 @@ const std::vector<const ParamSet<FixesConfig>*>& fix_params();
 const ParamSet<ChanceConstraintConfig>& chance_params();
 const ParamSet<PerceptionConfig>& perception_params();
 const ParamSet<fault::FaultConfig>& fault_params();
+const ParamSet<fault::LinkFaultSpec>& link_fault_params();
+const ParamSet<fault::BurstLossSpec>& burst_loss_params();
 const ParamSet<FailsafeConfig>& failsafe_attitude_params();
 const ParamSet<FailsafeConfig>& failsafe_mixer_params();
 const ParamSet<FailsafeConfig>& failsafe_position_params();

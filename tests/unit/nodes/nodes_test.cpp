@@ -166,7 +166,9 @@ TEST(Nodes, EveryDeclaredParameterSectionIsReadByANode) {
   // "obstacles" -> "obstacles[].radius_variation"). The top level and `faults` are the
   // executors' (the clock's duration, the fault links).
   const auto is_read = [&](std::string_view section) {
-    if (section == "(top level)" || section == "faults") return true;
+    if (section == "(top level)" || section == "faults" || section.rfind("faults.", 0) == 0) {
+      return true;
+    }
     for (const std::string& r : read) {
       if (section == r) return true;
       if (section.size() > r.size() && section.substr(0, r.size()) == r &&

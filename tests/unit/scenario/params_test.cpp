@@ -68,6 +68,8 @@ std::vector<OutOfRange> every_bound() {
   for (const ParamSet<FixesConfig>* f : fix_params()) collect(*f, out);
   collect(chance_params(), out);
   collect(perception_params(), out);
+  collect(link_fault_params(), out);
+  collect(burst_loss_params(), out);
   collect(failsafe_attitude_params(), out);
   collect(failsafe_mixer_params(), out);
   collect(failsafe_position_params(), out);
@@ -79,12 +81,19 @@ TEST(DeclaredParams, EveryDeclaredBoundIsEnforcedAndNamesTheKey) {
   const std::vector<OutOfRange> cases = every_bound();
   ASSERT_GT(cases.size(), 50u);  // the sets above declare about 60 bounded keys
   for (const OutOfRange& c : cases) {
+    std::vector<std::string> overrides;
+    if (c.key.rfind("faults.links", 0) == 0) {  // S1 has no fault links: give it one
+      overrides.push_back(
+          "faults.links=[{topic: VehicleState, burst: {p_good_to_bad: 0, p_bad_to_good: 1}}]");
+    }
+    overrides.push_back(c.key + "=" + c.value);
     try {
-      load_scenario(kS1, {c.key + "=" + c.value});
+      load_scenario(kS1, overrides);
       ADD_FAILURE() << c.key << "=" << c.value << " was accepted";
     } catch (const ScenarioError& e) {
       // A vec3's error names its entry ("key[0]").
       EXPECT_EQ(e.key().rfind(c.key, 0), 0u) << c.key << "=" << c.value << ": " << e.what();
+      EXPECT_NE(std::string(e.what()).find(": must be "), std::string::npos) << e.what();
     }
   }
 }
