@@ -116,6 +116,11 @@ function(blf_python_tests module label timeout)
     set(env "BLF_BIN_DIR=${CMAKE_BINARY_DIR}/services" ${arg_ENVIRONMENT})
     set_tests_properties(${label}.${t} PROPERTIES LABELS ${label} TIMEOUT ${timeout}
       ENVIRONMENT "${env}")
+    # A wall-clock test measures periods and latencies: it gets the machine to itself, or
+    # `ctest -j` puts another flight on its two cores and its timing assertions flake.
+    if(t MATCHES "^RealTime")
+      set_tests_properties(${label}.${t} PROPERTIES RUN_SERIAL TRUE)
+    endif()
   endforeach()
 endfunction()
 set(BLF_PY_TESTS
