@@ -1,5 +1,5 @@
 # The pure library: Eigen in, Eigen out. No DDS, no clocks, no I/O.
-add_library(blf_model model/signal.cpp model/rotation.cpp model/quadrotor.cpp)
+add_library(blf_model model/signal.cpp model/rotation.cpp model/quadrotor.cpp model/sensors.cpp)
 target_include_directories(blf_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(blf_model PUBLIC Eigen3::Eigen PRIVATE blf_warnings)
 
@@ -7,11 +7,12 @@ add_library(blf_control
   control/scaling.cpp control/blf_position.cpp control/attitude_extraction.cpp
   control/amfc_attitude.cpp control/mixer.cpp control/chance_radius.cpp control/waypoints.cpp
   control/thrust_set.cpp control/halfspace_projection.cpp control/safety_filter.cpp
-  control/state_predictor.cpp)
+  control/state_predictor.cpp control/cascaded_attitude.cpp)
 target_link_libraries(blf_control PUBLIC blf_model PRIVATE blf_warnings)
 
 # Closed-loop composition of the library at the distributed system's loop rates.
-add_library(blf_estimation estimation/cv_kalman.cpp estimation/force_disturbance_observer.cpp)
+add_library(blf_estimation estimation/cv_kalman.cpp estimation/force_disturbance_observer.cpp
+                           estimation/state_estimator.cpp)
 target_link_libraries(blf_estimation PUBLIC blf_model PRIVATE blf_warnings)
 
 # The five stages of the system, the metrics and the reports every run writes.
@@ -36,7 +37,7 @@ target_link_libraries(blf_node PUBLIC blf_sim blf_topology blf_fault blf_msgs PR
 add_library(blf_scenario scenario/scenario.cpp scenario/yaml_reader.cpp scenario/faults_reader.cpp
                          scenario/declared_reader.cpp scenario/params.cpp
                          scenario/params_plant.cpp scenario/params_control.cpp)
-target_link_libraries(blf_scenario PUBLIC blf_model blf_control blf_fault
+target_link_libraries(blf_scenario PUBLIC blf_model blf_control blf_estimation blf_fault
                                    PRIVATE blf_topology yaml-cpp blf_warnings)
 
 # Fault injection on a link (latency, loss, outages, duplication, reordering): pure, seeded.

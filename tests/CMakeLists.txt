@@ -2,12 +2,14 @@ include(GoogleTest)
 
 # Unit tests, one folder per library folder (common/<dir> -> unit/<dir>; blf_rec: services/).
 add_executable(unit_tests
-  unit/model/model_test.cpp
+  unit/model/model_test.cpp unit/model/motors_sensors_test.cpp
   unit/control/mixer_test.cpp unit/control/attitude_test.cpp unit/control/control_misc_test.cpp
   unit/control/blf_identity_test.cpp
   unit/control/thrust_set_test.cpp unit/control/halfspace_projection_test.cpp
   unit/control/safety_filter_test.cpp unit/control/state_predictor_test.cpp
+  unit/control/cascaded_attitude_test.cpp
   unit/estimation/cv_kalman_test.cpp unit/estimation/force_disturbance_observer_test.cpp
+  unit/estimation/state_estimator_test.cpp
   unit/scenario/scenario_test.cpp
   unit/scenario/params_test.cpp
   unit/fault/fault_model_test.cpp

@@ -29,6 +29,7 @@ Wrench wrench_from_rotor_speeds(const RotorGeometry& g, const Vec4& speed) {
       sq[k] = speed[k] * std::abs(speed[k]);
     } else {
       double w = std::max(0.0, speed[k]);
+      if (w > 0.0) w = std::max(w, g.min_speed_rad_s);
       if (g.max_speed_rad_s > 0.0) w = std::min(w, g.max_speed_rad_s);
       sq[k] = w * w;
     }
@@ -78,6 +79,52 @@ QuadState rk4_step(const QuadrotorParams& q, const Disturbance& dist, const Quad
   out = axpy(out, h / 3.0, k3);
   out = axpy(out, h / 6.0, k4);
   return out;
+}
+
+Vec4 reachable_rotor_speeds(const RotorGeometry& g, const Vec4& command) {
+  if (g.actuator == ActuatorModel::kIdeal) return command;
+  Vec4 out;
+  for (int k = 0; k < 4; ++k) {
+    double w = std::max(0.0, command[k]);
+    if (w > 0.0) w = std::max(w, g.min_speed_rad_s);
+    if (g.max_speed_rad_s > 0.0) w = std::min(w, g.max_speed_rad_s);
+    out[k] = w;
+  }
+  return out;
+}
+
+Vec4 motor_speeds_after(const RotorGeometry& g, const Vec4& speed, const Vec4& command, double dt) {
+  const Vec4 c = reachable_rotor_speeds(g, command);
+  if (g.time_constant_s <= 0.0) return c;
+  return c + (speed - c) * std::exp(-dt / g.time_constant_s);
+}
+
+QuadState rk4_step_with_motors(const QuadrotorParams& q, const Disturbance& dist,
+                               const QuadState& s, const Vec4& speed, const Vec4& command, double t,
+                               double h) {
+  // The wrench at the three distinct RK4 nodes (t, t + h/2, t + h).
+  const Wrench w0 = wrench_from_rotor_speeds(q.rotors, speed);
+  const Wrench wm =
+      wrench_from_rotor_speeds(q.rotors, motor_speeds_after(q.rotors, speed, command, 0.5 * h));
+  const Wrench w1 =
+      wrench_from_rotor_speeds(q.rotors, motor_speeds_after(q.rotors, speed, command, h));
+  auto f = [&](const QuadState& x, const Wrench& w, double tt) {
+    return dynamics(q, x, w, dist.force_N.value(tt), dist.torque_N_m.value(tt));
+  };
+  const QuadState k1 = f(s, w0, t);
+  const QuadState k2 = f(axpy(s, 0.5 * h, k1), wm, t + 0.5 * h);
+  const QuadState k3 = f(axpy(s, 0.5 * h, k2), wm, t + 0.5 * h);
+  const QuadState k4 = f(axpy(s, h, k3), w1, t + h);
+  QuadState out = s;
+  out = axpy(out, h / 6.0, k1);
+  out = axpy(out, h / 3.0, k2);
+  out = axpy(out, h / 3.0, k3);
+  out = axpy(out, h / 6.0, k4);
+  return out;
+}
+
+double hover_rotor_speed(const QuadrotorParams& q) {
+  return std::sqrt(q.mass_kg * q.gravity_m_s2 / (4.0 * q.rotors.lift_coeff));
 }
 
 bool is_finite(const QuadState& s) {

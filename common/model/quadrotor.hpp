@@ -17,6 +17,11 @@ struct RotorGeometry {
   double drag_torque_coeff = 1e-7;  // k_d [N m s^2/rad^2]
   double max_speed_rad_s = 0.0;     // omega_max; 0 = unlimited (the paper)
   ActuatorModel actuator = ActuatorModel::kRotors;
+  // Not in the paper: first-order motors, d(omega_k)/dt = (omega_cmd,k - omega_k) / time_constant
+  // (0 = instantaneous, the paper), and an idle speed below which a running motor cannot turn
+  // (a command of 0 still stops it).
+  double time_constant_s = 0.0;
+  double min_speed_rad_s = 0.0;
 };
 
 struct QuadrotorParams {
@@ -62,6 +67,25 @@ QuadState dynamics(const QuadrotorParams& q, const QuadState& s, const Wrench& w
 // One RK4 step of (2) over [t, t + h] with the rotor speeds held (zero-order hold).
 QuadState rk4_step(const QuadrotorParams& q, const Disturbance& d, const QuadState& s,
                    const Vec4& rotor_speed_rad_s, double t, double h);
+
+// The speed a rotor command asks of the motors: clamped to [min_speed, max_speed] for real
+// rotors (0 stays 0); as is for the ideal actuator.
+Vec4 reachable_rotor_speeds(const RotorGeometry& g, const Vec4& command_rad_s);
+
+// First-order motors over dt [s] from `speed` towards the reachable command, exactly:
+// omega(dt) = c + (omega(0) - c) exp(-dt / time_constant). time_constant 0: the command.
+Vec4 motor_speeds_after(const RotorGeometry& g, const Vec4& speed_rad_s, const Vec4& command_rad_s,
+                        double dt);
+
+// One RK4 step of (2) over [t, t + h] with first-order motors: the rotor speeds follow
+// motor_speeds_after from `speed_rad_s`, sampled at the RK4 nodes. Returns the state; the speeds
+// at t + h are motor_speeds_after(g, speed, command, h).
+QuadState rk4_step_with_motors(const QuadrotorParams& q, const Disturbance& d, const QuadState& s,
+                               const Vec4& speed_rad_s, const Vec4& command_rad_s, double t,
+                               double h);
+
+// The rotor speed of hover, sqrt(M g / (4 k_l)) [rad/s].
+double hover_rotor_speed(const QuadrotorParams& q);
 
 bool is_finite(const QuadState& s);
 

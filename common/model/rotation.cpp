@@ -21,7 +21,7 @@ Mat3 body_rate_matrix(const Vec3& e) {
   const double cf = std::cos(e[0]), sf = std::sin(e[0]);
   const double ct = std::cos(e[1]), st = std::sin(e[1]);
   Mat3 rq;
-  rq << 1.0, 0.0, -st,  //
+  rq << 1.0, 0.0, -st,   //
       0.0, cf, ct * sf,  //
       0.0, -sf, ct * cf;
   return rq;
@@ -45,6 +45,26 @@ double wrap_pi(double a) {
   a = std::fmod(a + std::numbers::pi, kTwoPi);
   if (a < 0) a += kTwoPi;
   return a - std::numbers::pi;
+}
+
+Vec3 euler_from_rotation(const Mat3& r, double yaw_near) {
+  const double theta = -std::asin(std::clamp(r(2, 0), -1.0, 1.0));
+  const double phi = std::atan2(r(2, 1), r(2, 2));
+  const double psi = std::atan2(r(1, 0), r(0, 0));
+  return {phi, theta, yaw_near + wrap_pi(psi - yaw_near)};
+}
+
+Mat3 rotation_exp(const Vec3& w) {
+  const double angle = w.norm();
+  Mat3 k;
+  k << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+  if (angle < 1e-9) return Mat3::Identity() + k;
+  return Mat3::Identity() + std::sin(angle) / angle * k +
+         (1.0 - std::cos(angle)) / (angle * angle) * k * k;
+}
+
+Vec3 skew_vee(const Mat3& m) {
+  return 0.5 * Vec3(m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1));
 }
 
 }  // namespace blf

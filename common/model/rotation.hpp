@@ -1,12 +1,23 @@
 #pragma once
 // Euler-angle kinematics of eq. (3). Angles are ordered [phi, theta, psi] = [roll, pitch, yaw]
-// (docs/fixes.md, corrections: the paper's printed Phi = [theta, phi, psi] mixes two orders; R is Rz*Ry*Rx).
+// (docs/fixes.md, corrections: the paper's printed Phi = [theta, phi, psi] mixes two orders; R is
+// Rz*Ry*Rx).
 #include "model/types.hpp"
 
 namespace blf {
 
 // Body-to-world rotation R, eq. (3a).
 Mat3 rotation_from_euler(const Vec3& euler_rad);
+
+// The inverse of (3a): [phi, theta, psi] of R, with theta in [-90, 90] deg and psi the one
+// nearest `yaw_near_rad` (psi is unwrapped as the plant integrates it).
+Vec3 euler_from_rotation(const Mat3& r, double yaw_near_rad = 0.0);
+
+// exp([w]x): the rotation by |w| [rad] about w (Rodrigues).
+Mat3 rotation_exp(const Vec3& w);
+
+// vee((M - M^T) / 2): the axis-angle vector of a rotation near I, or of a skew matrix.
+Vec3 skew_vee(const Mat3& m);
 
 // Body-rate matrix R_q, eq. (3b): omega_body = R_q * d/dt[phi, theta, psi].
 Mat3 body_rate_matrix(const Vec3& euler_rad);

@@ -32,7 +32,7 @@ bool AttitudeNode::step(const node::StepContext& ctx, const node::Inbox& in, nod
     have_sp_ = true;
   }
   const Wrench w = stage_->update(ctx.t_s, have_sp_ ? &sp_ : nullptr, sp_held_.stamp.sim_time_s,
-                                  node::to_state(held_));
+                                  node::to_state(held_), ctx.t_s - held_.stamp.sim_time_s);
   msg::ThrustTorque tt{};
   tt.vehicle_id = ctx.vehicle_id;
   tt.stamp = held_.stamp;

@@ -79,13 +79,16 @@ const ParamSet<Scenario>& position_option_params();
 const ParamSet<ObstacleConfig>& obstacle_default_params();
 const ParamSet<SafetyFilterConfig>& safety_filter_params();
 const ParamSet<DisturbanceObserverConfig>& disturbance_observer_params();
-// attitude_control: the AMFC's numbers (33), then thrust_projection.
+// attitude_control: the AMFC's numbers (33), then law, thrust_projection, latency_compensation.
 const ParamSet<AmfcParams>& amfc_params();
 const ParamSet<Scenario>& attitude_option_params();
+const ParamSet<CascadedAttitudeParams>& cascaded_attitude_params();
 // fixes.<name>, one set per fix (docs/fixes.md).
 const std::vector<const ParamSet<FixesConfig>*>& fix_params();
 const ParamSet<ChanceConstraintConfig>& chance_params();
 const ParamSet<PerceptionConfig>& perception_params();
+const ParamSet<SensorConfig>& sensor_params();
+const ParamSet<EstimatorConfig>& estimator_params();
 const ParamSet<fault::FaultConfig>& fault_params();
 const ParamSet<fault::LinkFaultSpec>& link_fault_params();
 const ParamSet<fault::BurstLossSpec>& burst_loss_params();

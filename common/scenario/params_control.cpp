@@ -237,6 +237,19 @@ const ParamSet<Scenario>& attitude_option_params() {
       "attitude_control",
       "Scenario",
       {
+          {"law",
+           CustomField<C>{"`amfc` \\| `cascaded`",
+                          [](const Value& v, C& s) {
+                            s.attitude_options.law = v.choice({"amfc", "cascaded"}) == "cascaded"
+                                                         ? AttitudeLaw::kCascaded
+                                                         : AttitudeLaw::kAmfc;
+                          },
+                          [](const C&) { return std::string("`amfc`"); }},
+           "",
+           {},
+           "",
+           "`amfc`: the paper's (33); `cascaded`: SO(3) attitude P, body-rate PID "
+           "(docs/attitude_control.md)"},
           {"thrust_projection",
            &C::thrust_projection,
            "",
@@ -244,6 +257,67 @@ const ParamSet<Scenario>& attitude_option_params() {
            "",
            "not in the paper: command f_sp (b3·b3_sp), at least the floor, while the attitude "
            "turns; `auto`: on exactly when the safety filter is (docs/safety_filter.md)"},
+          {"latency_compensation",
+           CustomField<C>{
+               "bool",
+               [](const Value& v, C& s) { s.attitude_options.latency_compensation = v.boolean(); },
+               [](const C&) { return std::string("false"); }},
+           "",
+           {},
+           "",
+           "not in the paper: predict the attitude over the state's age "
+           "(docs/attitude_control.md)"},
+      }};
+  return set;
+}
+
+const ParamSet<CascadedAttitudeParams>& cascaded_attitude_params() {
+  using C = CascadedAttitudeParams;
+  static const ParamSet<C> set{
+      "attitude_control.cascaded",
+      "CascadedAttitudeParams",
+      {
+          {"attitude_gain_1_s", &C::attitude_gain_1_s, "1/s", gt(0), "K_R",
+           "ω_d = −K_R e_R, [roll, pitch, yaw]"},
+          {"rate_p_gain_1_s", &C::rate_p_gain_1_s, "1/s", ge(0), "K_ω", "on e_ω = ω_d − ω"},
+          {"rate_i_gain_1_s2", &C::rate_i_gain_1_s2, "1/s²", ge(0), "K_i", "on ∫e_ω"},
+          {"rate_d_gain", &C::rate_d_gain, "", ge(0), "K_d", "on dω/dt"},
+          {"max_rate_rad_s", &C::max_rate_rad_s, "rad/s", gt(0), "", "saturation of ω_d"},
+          {"rate_integral_limit_rad", &C::rate_integral_limit_rad, "rad", ge(0), "",
+           "anti-windup: |∫e_ω| per axis"},
+          {"inertia_kg_m2",
+           MatrixField<C>{&C::inertia_kg_m2, MatrixKind::kPositiveDefinite},
+           "kg m²",
+           {},
+           "Ĵ",
+           "the known or identified inertia; never the plant's `vehicle.inertia_kg_m2`"},
+      }};
+  return set;
+}
+
+const ParamSet<EstimatorConfig>& estimator_params() {
+  using C = EstimatorConfig;
+  static const ParamSet<C> set{
+      "estimator",
+      "EstimatorConfig",
+      {
+          {"enabled",
+           &C::enabled,
+           "",
+           {},
+           "",
+           "the state_estimator process runs and the controllers fly on its estimate"},
+          {"attitude_gain_1_s", &C::attitude_gain_1_s, "1/s", gt(0), "k_P",
+           "complementary filter: pull towards each attitude fix"},
+          {"gyro_bias_gain_1_s2", &C::gyro_bias_gain_1_s2, "1/s²", ge(0), "k_I",
+           "complementary filter: gyro bias learning"},
+          {"max_gyro_bias_rad_s", &C::max_gyro_bias_rad_s, "rad/s", ge(0), "",
+           "bound on the bias estimate, per axis"},
+          {"accel_noise_m_s2", &C::accel_noise_m_s2, "m/s²", gt(0), "",
+           "assumed accelerometer noise (process noise of [p, v])"},
+          {"position_noise_m", &C::position_noise_m, "m", gt(0), "", "assumed position fix noise"},
+          {"velocity_noise_m_s", &C::velocity_noise_m_s, "m/s", gt(0), "",
+           "assumed velocity fix noise"},
       }};
   return set;
 }

@@ -118,6 +118,10 @@ const ParamSet<RotorGeometry>& rotor_params() {
           {"lift_coeff", &C::lift_coeff, "N s²/rad²", gt(0), "k_l", "(1)"},
           {"drag_torque_coeff", &C::drag_torque_coeff, "N m s²/rad²", gt(0), "k_d", "(1)"},
           {"max_speed_rad_s", &C::max_speed_rad_s, "rad/s", ge(0), "ω_max", "0 = unlimited"},
+          {"min_speed_rad_s", &C::min_speed_rad_s, "rad/s", ge(0), "",
+           "not in the paper: idle speed of a running motor (a command of 0 stops it)"},
+          {"time_constant_s", &C::time_constant_s, "s", interval(0, false, 1, false), "",
+           "not in the paper: first-order motors (0 = instantaneous); they start at hover"},
           {"actuator",
            CustomField<C>{"`rotors` \\| `ideal`",
                           [](const Value& v, C& r) {
@@ -306,6 +310,33 @@ const ParamSet<PerceptionConfig>& perception_params() {
            "Gaussian noise of each position measurement; zero = noiseless"},
           {"accel_noise_m_s2", &C::accel_noise_m_s2, "m/s²", gt(0), "",
            "white-acceleration std of the constant-velocity Kalman model"},
+      }};
+  return set;
+}
+
+const ParamSet<SensorConfig>& sensor_params() {
+  using C = SensorConfig;
+  static const ParamSet<C> set{
+      "sensors",
+      "SensorConfig",
+      {
+          {"gyro_noise_rad_s", &C::gyro_noise_rad_s, "rad/s", ge(0), "",
+           "white noise std per sample and axis"},
+          {"gyro_bias_rad_s",
+           &C::gyro_bias_rad_s,
+           "rad/s",
+           {},
+           "",
+           "constant, unknown to the estimator"},
+          {"accel_noise_m_s2", &C::accel_noise_m_s2, "m/s²", ge(0), "",
+           "white noise std per sample and axis"},
+          {"accel_bias_m_s2", &C::accel_bias_m_s2, "m/s²", {}, "", "constant, body frame"},
+          {"position_noise_m", &C::position_noise_m, "m", ge(0), "", "fix noise std per axis"},
+          {"velocity_noise_m_s", &C::velocity_noise_m_s, "m/s", ge(0), "",
+           "fix noise std per axis"},
+          {"attitude_noise_rad", &C::attitude_noise_rad, "rad", ge(0), "",
+           "fix noise std per Euler angle"},
+          {"fix_hz", &C::fix_hz, "Hz", gt(0), "", "rate of the fixes; divides `rates.plant_hz`"},
       }};
   return set;
 }

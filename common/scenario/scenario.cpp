@@ -86,9 +86,12 @@ ObstacleConfig read_obstacle(const Value& v, const ObstacleConfig& defaults) {
 }
 
 void read_attitude_control(const Value& v, Scenario& s) {
-  const Map m = open_declared(v, {}, amfc_params(), attitude_option_params());
+  const Map m = open_declared(v, {"cascaded"}, amfc_params(), attitude_option_params());
   read_keys(m, amfc_params(), s.amfc);
   read_keys(m, attitude_option_params(), s);
+  if (auto c = m.find("cascaded")) {
+    read_declared(*c, cascaded_attitude_params(), s.attitude_options.cascaded);
+  }
   s.amfc.euler_accel_feedforward = false;  // the runner derives it from fixes
 }
 
@@ -111,7 +114,7 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
       open_declared(Value(doc, "", origin),
                     {"rates", "vehicle", "initial_state", "disturbance", "goal", "obstacles",
                      "position_control", "attitude_control", "fixes", "chance_constraint",
-                     "perception", "faults", "failsafe", "output"},
+                     "perception", "sensors", "estimator", "faults", "failsafe", "output"},
                     top_level_params());
   read_keys(root, top_level_params(), s);
   if (auto r = root.find("rates")) s.rates = read_rates(*r);
@@ -122,6 +125,12 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
 
   ObstacleConfig defaults;
   if (auto pc = root.find("position_control")) read_position_control(*pc, s, defaults);
+  if (s.vehicle.rotors.max_speed_rad_s > 0.0 &&
+      s.vehicle.rotors.min_speed_rad_s >= s.vehicle.rotors.max_speed_rad_s) {
+    throw ScenarioError(
+        origin, "vehicle.rotors.min_speed_rad_s",
+        "must be < max_speed_rad_s (" + format_number(s.vehicle.rotors.max_speed_rad_s) + ")");
+  }
   std::map<int, std::string> ids;  // id -> path of its first use
   for (const Value& item : root.at("obstacles").list()) {
     s.obstacles.push_back(read_obstacle(item, defaults));
@@ -136,6 +145,22 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
   if (auto fx = root.find("fixes")) s.fixes = read_fixes(*fx);
   if (auto cc = root.find("chance_constraint")) read_declared(*cc, chance_params(), s.chance);
   if (auto pe = root.find("perception")) read_declared(*pe, perception_params(), s.perception);
+  if (auto se = root.find("sensors")) {
+    read_declared(*se, sensor_params(), s.sensors);
+    const double ratio = s.rates.plant_hz / s.sensors.fix_hz;
+    if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-9 * ratio) {
+      throw ScenarioError(origin, "sensors.fix_hz",
+                          "rates.plant_hz (" + format_number(s.rates.plant_hz) +
+                              ") must be an integer multiple of this rate (got " +
+                              format_number(s.sensors.fix_hz) + ")");
+    }
+  }
+  if (auto es = root.find("estimator")) read_declared(*es, estimator_params(), s.estimator);
+  if (root.has("sensors") && !s.estimator.enabled) {
+    throw ScenarioError(origin, "sensors",
+                        "only the state estimator reads the sensors: set estimator.enabled: true "
+                        "(or remove this section)");
+  }
   if (auto fa = root.find("faults")) s.faults = scenario_detail::read_faults(*fa);
   if (s.faults.seed == 0) s.faults.seed = s.seed;
   if (auto fs = root.find("failsafe")) s.failsafe = scenario_detail::read_failsafe(*fs);

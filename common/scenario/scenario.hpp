@@ -10,8 +10,11 @@
 
 #include "control/amfc_attitude.hpp"
 #include "control/blf_position.hpp"
+#include "control/cascaded_attitude.hpp"
+#include "estimation/state_estimator.hpp"
 #include "fault/fault_model.hpp"
 #include "model/quadrotor.hpp"
+#include "model/sensors.hpp"
 #include "model/signal.hpp"
 
 namespace blf {
@@ -149,6 +152,18 @@ struct PositionOptions {
   }
 };
 
+// attitude_control.law: the paper's AMFC (33), or a cascaded SO(3) law (docs/attitude_control.md).
+enum class AttitudeLaw { kAmfc, kCascaded };
+
+// Options of the attitude loop that are not in the paper.
+struct AttitudeOptions {
+  AttitudeLaw law = AttitudeLaw::kAmfc;
+  CascadedAttitudeParams cascaded;
+  // Predict the attitude and body rate over the age of the state the loop uses (its stamp), with
+  // the rate held and the last torque: R exp([w] age). Off by default (the paper has no latency).
+  bool latency_compensation = false;
+};
+
 struct OutputConfig {
   int trajectory_decimation = 10;  // write every N-th plant step to trajectory.csv
 };
@@ -174,12 +189,15 @@ struct Scenario {
   bool thrust_projection_on() const {
     return thrust_projection.value_or(position_options.safety_filter.enabled);
   }
+  AttitudeOptions attitude_options;
   FixesConfig fixes;
   ChanceConstraintConfig chance;
   PerceptionConfig perception;
   fault::FaultConfig faults;  // empty: no injected faults
   FailsafeConfig failsafe;
   PositionOptions position_options;
+  SensorConfig sensors;       // read by the state estimator only
+  EstimatorConfig estimator;  // off: the controllers read the true state (the paper)
   OutputConfig output;
 };
 

@@ -9,10 +9,26 @@
 namespace blf {
 
 PlantStage::PlantStage(const Scenario& s)
-    : s_(s), params_(s.vehicle), disturbance_(make_disturbance(s)), state_(s.initial_state) {}
+    : s_(s),
+      params_(s.vehicle),
+      disturbance_(make_disturbance(s)),
+      state_(s.initial_state),
+      motor_lag_(s.vehicle.rotors.time_constant_s > 0.0) {
+  if (motor_lag_) rotor_ = command_ = Vec4::Constant(hover_rotor_speed(s.vehicle));
+}
+
+void PlantStage::apply(const Vec4& rotor_speed_rad_s) {
+  command_ = rotor_speed_rad_s;
+  if (!motor_lag_) rotor_ = rotor_speed_rad_s;
+}
 
 void PlantStage::step(double t, double h) {
-  state_ = rk4_step(params_, disturbance_, state_, rotor_, t, h);
+  if (!motor_lag_) {  // the paper's instantaneous rotors
+    state_ = rk4_step(params_, disturbance_, state_, rotor_, t, h);
+    return;
+  }
+  state_ = rk4_step_with_motors(params_, disturbance_, state_, rotor_, command_, t, h);
+  rotor_ = motor_speeds_after(params_.rotors, rotor_, command_, h);
 }
 
 std::vector<ObstacleSample> PlantStage::obstacle_truth(double t) const {
@@ -226,7 +242,9 @@ void PositionStage::apply_filter(double t, double age, const QuadState& x,
 AttitudeStage::AttitudeStage(const Scenario& s)
     : s_(s),
       dt_(static_cast<double>(loop_divisors(s.rates).attitude) / s.rates.plant_hz),
+      law_(s.attitude_options.law),
       amfc_(make_amfc_params(s)),
+      cascaded_(s.attitude_options.cascaded),
       thrust_projection_(s.thrust_projection_on()),
       thrust_floor_N_(make_extraction_params(s).u3_min_N),
       last_yaw_rad_(s.goal.yaw_rad) {}
@@ -238,11 +256,21 @@ Wrench AttitudeStage::update(const AttitudeSetpoint& sp, const QuadState& x) {
         rotation_from_euler(x.euler_rad).col(2).dot(rotation_from_euler(sp.euler_rad).col(2));
     thrust = std::max(std::min(thrust, thrust_floor_N_), thrust * c);
   }
-  return {thrust, amfc_.update(dt_, sp.euler_rad, x.euler_rad, x.body_rate_rad_s)};
+  const Vec3 tau = law_ == AttitudeLaw::kCascaded
+                       ? cascaded_.update(dt_, sp.euler_rad, x.euler_rad, x.body_rate_rad_s)
+                       : amfc_.update(dt_, sp.euler_rad, x.euler_rad, x.body_rate_rad_s);
+  return {thrust, tau};
 }
 
 Wrench AttitudeStage::update(double t, const AttitudeSetpoint* sp, double sp_time_s,
-                             const QuadState& x) {
+                             const QuadState& measured, double state_age_s) {
+  QuadState x = measured;
+  if (s_.attitude_options.latency_compensation && state_age_s > 0.0) {
+    // The attitude the vehicle has now, with the body rate held over the age.
+    x.euler_rad = euler_from_rotation(
+        rotation_from_euler(x.euler_rad) * rotation_exp(x.body_rate_rad_s * state_age_s),
+        x.euler_rad.z());
+  }
   const FailsafeConfig& fs = s_.failsafe;
   const double age = sp != nullptr ? t - sp_time_s : t;  // none yet: stale since t = 0, and at
                                                          // least level hover

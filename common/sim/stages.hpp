@@ -9,6 +9,7 @@
 #include "control/amfc_attitude.hpp"
 #include "control/attitude_extraction.hpp"
 #include "control/blf_position.hpp"
+#include "control/cascaded_attitude.hpp"
 #include "control/mixer.hpp"
 #include "control/waypoints.hpp"
 #include "estimation/cv_kalman.hpp"
@@ -33,9 +34,11 @@ class PlantStage {
  public:
   explicit PlantStage(const Scenario& s);
   const QuadState& state() const { return state_; }
+  // The rotors' speeds: the applied command, or with vehicle.rotors.time_constant_s > 0 the
+  // motors' own (from hover at t = 0: the vehicle was flying).
   const Vec4& rotor_speed() const { return rotor_; }
-  void apply(const Vec4& rotor_speed_rad_s) { rotor_ = rotor_speed_rad_s; }
-  // RK4 over [t, t + h] with the applied rotor speeds held.
+  void apply(const Vec4& rotor_speed_rad_s);
+  // RK4 over [t, t + h] with the applied rotor speeds held, or followed by the motors.
   void step(double t, double h);
   std::vector<ObstacleSample> obstacle_truth(double t) const;
 
@@ -44,7 +47,9 @@ class PlantStage {
   QuadrotorParams params_;
   Disturbance disturbance_;
   QuadState state_;
+  bool motor_lag_;
   Vec4 rotor_ = Vec4::Zero();
+  Vec4 command_ = Vec4::Zero();
 };
 
 struct TrackEstimate {
@@ -152,14 +157,18 @@ class AttitudeStage {
   Wrench update(const AttitudeSetpoint& sp, const QuadState& state);
   // At time t [s] with the setpoint of time sp_time_s (none yet: nullptr). A setpoint older than
   // failsafe.attitude_setpoint_timeout_s is replaced by level hover, and after
-  // attitude_descend_after_s by a descent at descend_rate_m_s.
-  Wrench update(double t, const AttitudeSetpoint* sp, double sp_time_s, const QuadState& state);
+  // attitude_descend_after_s by a descent at descend_rate_m_s. `state_age_s` is the age of the
+  // state, for attitude_control.latency_compensation.
+  Wrench update(double t, const AttitudeSetpoint* sp, double sp_time_s, const QuadState& state,
+                double state_age_s = 0.0);
   const FailsafeLog& failsafe() const { return failsafe_; }
 
  private:
   const Scenario& s_;
   double dt_;
+  AttitudeLaw law_;
   AmfcAttitudeController amfc_;
+  CascadedAttitudeController cascaded_;
   bool thrust_projection_;
   double thrust_floor_N_;
   FailsafeLog failsafe_;
