@@ -58,8 +58,9 @@ def parse_args(argv):
                    help="inject faults on a link (repeatable; docs/faults.md), e.g. "
                         "'VehicleState@position_control:{latency_ms: 5, drop_probability: 0.1}'; "
                         "replaces the scenario's faults.links")
-    p.add_argument("--only", default=",".join(SERVICES),
-                   help="comma list of services to start (the plant still waits for all of them)")
+    p.add_argument("--only", default="",
+                   help="comma list of services to start (default: every service the scenario "
+                        "flies; the plant still waits for all of them)")
     p.add_argument("--domain", type=int, default=int(os.environ.get("BLF_DDS_DOMAIN", "0")),
                    help="DDS domain id (default $BLF_DDS_DOMAIN or 0)")
     p.add_argument("--ready-timeout", type=float, default=30.0,
@@ -103,7 +104,8 @@ def parse_args(argv):
             p.error(f"--vendor-of {item}: expected SERVICE=VENDOR with SERVICE in "
                     f"{', '.join(SERVICES)} and VENDOR in {', '.join(VENDORS)}")
         a.vendors[svc] = vendor
-    a.only = [s for s in a.only.split(",") if s]
+    a.only_given = bool(a.only)
+    a.only = [s for s in a.only.split(",") if s] or list(a.services)
     if a.record and "recorder" not in a.only:
         a.only.append("recorder")
     for s in a.only:
@@ -239,6 +241,26 @@ class Launcher:
         if r.returncode != 0:
             sys.stderr.write(r.stderr or r.stdout)
             sys.exit(2)
+        flight = next((line.split(":", 1)[1].strip().split(",")
+                       for line in r.stdout.splitlines() if line.startswith("flight:")), None)
+        if flight is None:
+            sys.exit(f"launch: {exe} --validate did not name the flight's services")
+        self.fit_to_flight(flight)
+
+    def fit_to_flight(self, flight):
+        """Drops the services this scenario does not fly (a node with when= in the manifest whose
+        key is false); naming one in --only, --vendor-of, --kill or --restart is an error."""
+        grounded = {n["name"]: n["when"] for n in MANIFEST["nodes"]
+                    if n["role"] != "tool" and n["name"] not in flight}
+        named = ([s for s in self.a.only] if self.a.only_given else []) + \
+            [v.partition("=")[0] for v in self.a.vendor_of] + \
+            [k for k, _ in self.a.kills] + [r[0] for r in self.a.restarts]
+        for s in named:
+            if s in grounded:
+                sys.exit(f"launch: {s} does not fly in this scenario ({grounded[s]} is false)")
+        self.a.services = [s for s in self.a.services if s not in grounded]
+        self.a.only = [s for s in self.a.only if s not in grounded]
+        self.a.vendors = {s: v for s, v in self.a.vendors.items() if s not in grounded}
 
     def start(self):
         self.started_at = time.time()

@@ -32,6 +32,9 @@ def fail(path, lineno, msg):
 
 
 ROLES = ("clock", "node", "tool")
+# The scenario keys a node's when= may name: the node is in a flight only if the key is true
+# (common/node/flight.cpp evaluates them; the launcher asks the clock's --validate).
+WHEN = ("estimator.enabled",)
 RATES = ("plant", "perception", "position", "attitude", "once", "status")
 
 
@@ -41,8 +44,9 @@ def parse_topic(path, lineno, line, nodes):
     if not m:
         fail(path, lineno, f"bad @topic line: {line}")
     attrs = dict(a.split("=", 1) for a in m.group(2).split())
-    if set(attrs) != {"writer", "readers", "rate"}:
-        fail(path, lineno, "@topic needs writer=, readers= and rate=")
+    if not {"writer", "readers", "rate"} <= set(attrs) <= {"writer", "readers", "rate",
+                                                           "replaces"}:
+        fail(path, lineno, "@topic needs writer=, readers= and rate= (and may have replaces=)")
     readers = [r for r in attrs["readers"].split(",") if r]
     for n in [attrs["writer"]] + readers:
         if n != "*" and n not in nodes:
@@ -50,7 +54,7 @@ def parse_topic(path, lineno, line, nodes):
     if attrs["rate"] not in RATES:
         fail(path, lineno, f"@topic {m.group(1)}: rate must be one of {', '.join(RATES)}")
     return {"name": m.group(1), "writer": attrs["writer"], "readers": readers,
-            "rate": attrs["rate"]}
+            "rate": attrs["rate"], "replaces": attrs.get("replaces", "")}
 
 
 def parse(path):
@@ -58,12 +62,14 @@ def parse(path):
     nodes = {}
     for lineno, raw in enumerate(path.read_text().splitlines(), 1):
         line = raw.strip()
-        if m := re.match(r"//\s*@node\s+(\w+)\s+(\d+)\s+(\w+)\s*$", line):
+        if m := re.match(r"//\s*@node\s+(\w+)\s+(\d+)\s+(\w+)(\s+when=([\w.]+))?\s*$", line):
             name, nid, role = m.group(1), int(m.group(2)), m.group(3)
             if role not in ROLES or nid > 255 or name in nodes or nid in [
                     n["id"] for n in nodes.values()]:
                 fail(path, lineno, f"bad or repeated @node: {line}")
-            nodes[name] = {"name": name, "id": nid, "role": role}
+            if m.group(5) and m.group(5) not in WHEN:
+                fail(path, lineno, f"@node {name}: when= must be one of {', '.join(WHEN)}")
+            nodes[name] = {"name": name, "id": nid, "role": role, "when": m.group(5) or ""}
             continue
         if re.match(r"//\s*@topic\b", line):
             topic = parse_topic(path, lineno, line, nodes)
@@ -94,11 +100,16 @@ def parse(path):
             fail(path, lineno, f"unexpected line: {line}")
     if module is None:
         fail(path, 1, "no module")
+    names = {s["topic"]["name"] for s in structs if s["topic"]}
+    for st in structs:
+        if st["topic"] and st["topic"]["replaces"] and st["topic"]["replaces"] not in names:
+            fail(path, 1, f"@topic {st['topic']['name']}: replaces= names no topic")
     return module, structs, list(nodes.values())
 
 
 def topology(path):
-    """The manifest: {"nodes": [{name, id, role}], "topics": [{name, writer, readers, rate}]}."""
+    """The manifest: {"nodes": [{name, id, role, when}], "topics": [{name, writer, readers, rate}]}.
+    A node's "when" is "" (in every flight) or the scenario key that puts it in one."""
     _, structs, nodes = parse(pathlib.Path(path))
     return {"nodes": nodes, "topics": [s["topic"] for s in structs if s["topic"]]}
 
@@ -111,17 +122,21 @@ def topology_hpp(structs, nodes):
            "enum class Rate : std::uint8_t { " + ", ".join(
                "k" + r.capitalize() for r in RATES) + " };", "",
            "struct NodeRow {", "  const char* name;", "  std::uint8_t id;  // ServiceStatus.service",
-           "  Role role;", "};", "struct TopicRow {", "  const char* topic;",
+           "  Role role;", "  const char* when;  // \"\": every flight; else the scenario key",
+           "};", "struct TopicRow {", "  const char* topic;",
            "  const char* writer;   // a node's name, or \"*\": any node",
            "  const char* readers;  // comma-separated node names (\"*\": every node), tools aside",
-           "  Rate rate;", "};", "", "inline constexpr NodeRow kNodeRows[] = {"]
-    out += [f"    {{\"{n['name']}\", {n['id']}, Role::{role[n['role']]}}}," for n in nodes]
+           "  Rate rate;",
+           "  const char* replaces;  // a topic its readers stop reading while its writer flies",
+           "};", "", "inline constexpr NodeRow kNodeRows[] = {"]
+    out += [f"    {{\"{n['name']}\", {n['id']}, Role::{role[n['role']]}, \"{n['when']}\"}},"
+            for n in nodes]
     out += ["};", "inline constexpr TopicRow kTopicRows[] = {"]
     for s in structs:
         t = s["topic"]
         if t:
             out.append(f"    {{\"{t['name']}\", \"{t['writer']}\", \"{','.join(t['readers'])}\", "
-                       f"Rate::k{t['rate'].capitalize()}}},")
+                       f"Rate::k{t['rate'].capitalize()}, \"{t['replaces']}\"}},")
     out += ["};", "", "}  // namespace blf::topology"]
     return "\n".join(out) + "\n"
 

@@ -16,7 +16,7 @@ target_link_libraries(blf_inprocess PRIVATE blf_outputs CLI11::CLI11 spdlog::spd
 # idl/blf_msgs.idl), each from services/NAME/main.cpp.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/idl/blf_msgs.idl)
 file(STRINGS ${PROJECT_SOURCE_DIR}/idl/blf_msgs.idl blf_node_lines
-     REGEX "^// @node [a-z_0-9]+ [0-9]+ (clock|node)$")
+     REGEX "^// @node [a-z_0-9]+ [0-9]+ (clock|node)( when=[a-z_.]+)?$")
 foreach(line ${blf_node_lines})
   string(REGEX REPLACE "^// @node ([a-z_0-9]+) .*" "\\1" svc "${line}")
   add_executable(${svc} ${svc}/main.cpp)

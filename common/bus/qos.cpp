@@ -35,6 +35,8 @@ QosProfile qos_for(TopicId topic, TimingMode mode, const TopicRates& r) {
   };
   switch (topic) {
     case TopicId::kVehicleState:
+    case TopicId::kSensorReadings:
+    case TopicId::kStateEstimate:
       stream(r.plant_hz);
       break;
     case TopicId::kAttitudeSetpoint:

@@ -13,7 +13,13 @@ ClosedLoopSimulation::ClosedLoopSimulation(const Scenario& s)
         r.position = &position_.stage();
         on_step_(r);
       }),
-      executor_(s, {&plant_, &perception_, &position_, &attitude_, &mixer_}) {}
+      executor_(s, flight(s)) {}
+
+std::vector<node::Node*> ClosedLoopSimulation::flight(const Scenario& s) {
+  std::vector<node::Node*> out = {&plant_, &perception_, &position_, &attitude_, &mixer_};
+  if (s.estimator.enabled) out.push_back(&estimator_);
+  return out;
+}
 
 void ClosedLoopSimulation::run(const std::function<void(const StepRecord&)>& on_step) {
   on_step_ = on_step;

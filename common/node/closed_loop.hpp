@@ -1,7 +1,7 @@
 #pragma once
-// The whole flight in one process: the five nodes of the system (common/nodes) on the in-process
-// executor. Each input passes through its link's faults; without faults every message is
-// delivered at the step it is sent.
+// The whole flight in one process: the nodes of the system (common/nodes; the state estimator
+// when estimator.enabled) on the in-process executor. Each input passes through its link's faults;
+// without faults every message is delivered at the step it is sent.
 #include <functional>
 #include <vector>
 
@@ -11,6 +11,7 @@
 #include "nodes/perception_node.hpp"
 #include "nodes/plant_node.hpp"
 #include "nodes/position_node.hpp"
+#include "nodes/state_estimator_node.hpp"
 
 namespace blf {
 
@@ -33,12 +34,14 @@ class ClosedLoopSimulation {
   const FailsafeLog& mixer_failsafe() const { return mixer_.stage().failsafe(); }
 
  private:
+  std::vector<node::Node*> flight(const Scenario& s);
   std::function<void(const StepRecord&)> on_step_;
   nodes::PlantNode plant_;
   nodes::PerceptionNode perception_;
   nodes::PositionNode position_;
   nodes::AttitudeNode attitude_;
   nodes::MixerNode mixer_;
+  nodes::StateEstimatorNode estimator_;  // in the flight only when estimator.enabled
   node::InProcessExecutor executor_;
 };
 

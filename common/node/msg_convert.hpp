@@ -37,6 +37,30 @@ inline QuadState to_state(const msg::VehicleState& m) {
   return {vec3(m.position_m), vec3(m.velocity_m_s), vec3(m.euler_rad), vec3(m.body_rate_rad_s)};
 }
 
+// The estimate as the VehicleState a controller holds: the same fields, the same stamp.
+inline msg::VehicleState as_vehicle_state(const msg::StateEstimate& e) {
+  msg::VehicleState m{};
+  m.vehicle_id = e.vehicle_id;
+  m.stamp = e.stamp;
+  m.position_m = e.position_m;
+  m.velocity_m_s = e.velocity_m_s;
+  m.euler_rad = e.euler_rad;
+  m.body_rate_rad_s = e.body_rate_rad_s;
+  m.rotor_speed_rad_s = e.rotor_speed_rad_s;
+  return m;
+}
+
+inline SensorSample to_sample(const msg::SensorReadings& m) {
+  SensorSample s;
+  s.gyro_rad_s = vec3(m.gyro_rad_s);
+  s.accel_m_s2 = vec3(m.accel_m_s2);
+  s.has_fix = m.has_fix;
+  s.position_m = vec3(m.position_m);
+  s.velocity_m_s = vec3(m.velocity_m_s);
+  s.euler_rad = vec3(m.euler_rad);
+  return s;
+}
+
 // What a consumer of VehicleState holds before its link delivers anything: the scenario's initial
 // state, stamped t = 0.
 inline msg::VehicleState initial_state_message(const Scenario& sc) {

@@ -20,9 +20,9 @@ std::vector<std::string> split_names(std::string_view csv) {
 
 Topology make_standard() {
   Topology t;
-  for (const auto& n : topology::kNodeRows) t.add_node({n.name, n.id, n.role});
+  for (const auto& n : topology::kNodeRows) t.add_node({n.name, n.id, n.role, n.when});
   for (const auto& r : topology::kTopicRows)
-    t.add_topic({r.topic, r.writer, split_names(r.readers), r.rate});
+    t.add_topic({r.topic, r.writer, split_names(r.readers), r.rate, r.replaces});
   return t;
 }
 
@@ -126,8 +126,17 @@ std::vector<std::string> Topology::outputs_of(std::string_view n) const {
 
 int Topology::readers_among(std::string_view topic_name,
                             const std::vector<std::string>& running) const {
+  const auto is_running = [&](const std::string& n) {
+    return std::find(running.begin(), running.end(), n) != running.end();
+  };
   int count = 0;
-  for (const std::string& n : running) count += reads(n, topic_name) ? 1 : 0;
+  for (const std::string& n : running) {
+    if (!reads(n, topic_name)) continue;
+    const bool replaced = std::any_of(topics_.begin(), topics_.end(), [&](const TopicDecl& t) {
+      return t.replaces == topic_name && is_running(t.writer) && reads(n, t.topic);
+    });
+    count += replaced ? 0 : 1;
+  }
   return count;
 }
 

@@ -17,6 +17,7 @@ struct NodeDecl {
   std::string name;
   std::uint8_t id = 0;  // ServiceStatus.service
   topology::Role role = topology::Role::kNode;
+  std::string when = {};  // "": in every flight; else the scenario key that puts it in one
 };
 
 struct TopicDecl {
@@ -24,6 +25,7 @@ struct TopicDecl {
   std::string writer;                // a node, or "*": any node
   std::vector<std::string> readers;  // tools aside; "*": every node
   topology::Rate rate = topology::Rate::kPlant;
+  std::string replaces = {};  // a topic its readers stop reading while its writer flies
 };
 
 // One consumer of one topic: a link that can carry faults (docs/faults.md).
@@ -59,6 +61,8 @@ class Topology {
   std::vector<std::string> inputs_of(std::string_view node) const;
   std::vector<std::string> outputs_of(std::string_view node) const;
   // The readers of `topic` among `running` (a "*" reader counts every running node).
+  // A reader of a topic that another topic replaces (replaces=) reads it only while the other
+  // topic's writer is not running.
   int readers_among(std::string_view topic, const std::vector<std::string>& running) const;
   // Every (topic, writer, reader) pair with a named writer and reader.
   std::vector<LinkDecl> links() const;

@@ -1,5 +1,6 @@
 #include "nodes/attitude_node.hpp"
 
+#include "node/flight.hpp"
 #include "node/msg_convert.hpp"
 #include "sim/report.hpp"
 
@@ -16,7 +17,7 @@ void AttitudeNode::configure(const Scenario& s) {
            div.attitude,
            s.rates.attitude_hz,
            0.0,
-           {{bus::TopicId::kVehicleState, div.attitude, false, false},
+           {{node::state_topic(s), div.attitude, false, false},
             {bus::TopicId::kAttitudeSetpoint, div.position, false, false}},
            {bus::TopicId::kThrustTorque},
            {"attitude_control", "failsafe.attitude", "fixes", "vehicle"}};
@@ -25,6 +26,9 @@ void AttitudeNode::configure(const Scenario& s) {
 
 bool AttitudeNode::step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox& out) {
   for (const msg::VehicleState& m : in.get<msg::VehicleState>()) held_ = m;
+  for (const msg::StateEstimate& m : in.get<msg::StateEstimate>()) {
+    held_ = node::as_vehicle_state(m);
+  }
   for (const msg::AttitudeSetpoint& m : in.get<msg::AttitudeSetpoint>()) {
     sp_held_ = m;
     sp_.thrust_N = m.thrust_N;

@@ -23,6 +23,12 @@ void PlantNode::configure(const Scenario& s) {
       {{bus::TopicId::kRotorCommand, div_.attitude, false, false}},
       {bus::TopicId::kVehicleState, bus::TopicId::kObstacleTruth, bus::TopicId::kNavigationGoal},
       {"vehicle", "initial_state", "disturbance", "goal", "obstacles", "fixes", "rates", "output"}};
+  sensing_ = s.estimator.enabled;
+  if (sensing_) {
+    spec_.outputs.push_back(bus::TopicId::kSensorReadings);
+    spec_.parameters.push_back("sensors");
+    fix_divisor_ = std::llround(s.rates.plant_hz / s.sensors.fix_hz);
+  }
 }
 
 void PlantNode::mission(const node::StepContext& ctx, node::Outbox& out) {
@@ -61,6 +67,20 @@ void PlantNode::emit(const node::StepContext& ctx, node::Outbox& out) {
   vs.body_rate_rad_s = node::arr3(x.body_rate_rad_s);
   vs.rotor_speed_rad_s = node::arr4(plant_->rotor_speed());
   out.publish(vs);
+  if (sensing_) {
+    const SensorSample z = plant_->sense(ctx.t_s, k % fix_divisor_ == 0);
+    msg::SensorReadings r{};
+    r.vehicle_id = ctx.vehicle_id;
+    r.stamp = vs.stamp;
+    r.gyro_rad_s = node::arr3(z.gyro_rad_s);
+    r.accel_m_s2 = node::arr3(z.accel_m_s2);
+    r.has_fix = z.has_fix;
+    r.position_m = node::arr3(z.position_m);
+    r.velocity_m_s = node::arr3(z.velocity_m_s);
+    r.euler_rad = node::arr3(z.euler_rad);
+    r.rotor_speed_rad_s = vs.rotor_speed_rad_s;
+    out.publish(r);
+  }
 }
 
 bool PlantNode::step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox&) {

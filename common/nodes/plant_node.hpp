@@ -39,6 +39,8 @@ class PlantNode : public node::Node {
   LoopDivisors div_{1, 1, 1};
   long long steps_ = 0;
   std::vector<ObstacleSample> truth_;  // of the step emitted last
+  bool sensing_ = false;               // SensorReadings for the state estimator
+  long long fix_divisor_ = 1;
   std::uint64_t truth_seq_ = 0;
 };
 

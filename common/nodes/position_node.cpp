@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "node/flight.hpp"
 #include "node/msg_convert.hpp"
 #include "sim/report.hpp"
 
@@ -37,7 +38,7 @@ void PositionNode::configure(const Scenario& s) {
            div.position,
            s.rates.position_hz,
            0.0,
-           {{bus::TopicId::kVehicleState, div.position, false, false},
+           {{node::state_topic(s), div.position, false, false},
             {bus::TopicId::kNavigationGoal, 0, false, true}},
            {bus::TopicId::kAttitudeSetpoint, bus::TopicId::kControllerDiagnostics},
            {}};
@@ -73,6 +74,9 @@ bool PositionNode::step(const node::StepContext& ctx, const node::Inbox& in, nod
     stage_->set_goal(waypoints, g.waypoint_tolerance_m, g.yaw_rad);
   }
   for (const msg::VehicleState& m : in.get<msg::VehicleState>()) held_ = m;
+  for (const msg::StateEstimate& m : in.get<msg::StateEstimate>()) {
+    held_ = node::as_vehicle_state(m);
+  }
   for (const msg::ObstacleTrack& m : in.get<msg::ObstacleTrack>()) {
     tracks_[index_.at(m.obstacle_id)] = to_track(m);
     vehicle_cov_ = node::mat3(m.vehicle_position_cov_m2);

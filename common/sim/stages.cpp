@@ -12,6 +12,7 @@ PlantStage::PlantStage(const Scenario& s)
     : s_(s),
       params_(s.vehicle),
       disturbance_(make_disturbance(s)),
+      sensors_(s.sensors, s.seed ^ 0x5e75025ULL),  // a stream of its own, apart from perception's
       state_(s.initial_state),
       motor_lag_(s.vehicle.rotors.time_constant_s > 0.0) {
   if (motor_lag_) rotor_ = command_ = Vec4::Constant(hover_rotor_speed(s.vehicle));
@@ -29,6 +30,14 @@ void PlantStage::step(double t, double h) {
   }
   state_ = rk4_step_with_motors(params_, disturbance_, state_, rotor_, command_, t, h);
   rotor_ = motor_speeds_after(params_.rotors, rotor_, command_, h);
+}
+
+SensorSample PlantStage::sense(double t, bool fix) {
+  const Wrench w = wrench_from_rotor_speeds(params_.rotors, rotor_);
+  const Vec3 accel =
+      dynamics(params_, state_, w, disturbance_.force_N.value(t), disturbance_.torque_N_m.value(t))
+          .velocity_m_s;
+  return sensors_.sample(state_, accel, params_.gravity_m_s2, fix);
 }
 
 std::vector<ObstacleSample> PlantStage::obstacle_truth(double t) const {

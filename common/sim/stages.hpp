@@ -41,11 +41,14 @@ class PlantStage {
   // RK4 over [t, t + h] with the applied rotor speeds held, or followed by the motors.
   void step(double t, double h);
   std::vector<ObstacleSample> obstacle_truth(double t) const;
+  // What the sensors read at time t [s] (model/sensors.hpp); with a pose fix if `fix`.
+  SensorSample sense(double t, bool fix);
 
  private:
   const Scenario& s_;
   QuadrotorParams params_;
   Disturbance disturbance_;
+  SensorModel sensors_;
   QuadState state_;
   bool motor_lag_;
   Vec4 rotor_ = Vec4::Zero();

@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <fstream>
 
+#include "node/flight.hpp"
+
 namespace blf::svc {
 
 std::uint64_t scenario_digest(const std::string& text, const std::vector<std::string>& overrides) {
@@ -62,7 +64,6 @@ Service::Service(const std::string& node_name, int argc, char** argv,
     exit_code_ = 2;
     return;
   }
-  expected_ = topo.flight_nodes();
   std::string expect;
   CLI::App app{std::string("blfnav ") + name()};
   std::string scenario_file, vendor = "", mode = "lockstep", out = ".";
@@ -80,7 +81,8 @@ Service::Service(const std::string& node_name, int argc, char** argv,
   app.add_flag("--recorded", recorded_, "The recorder runs: writers also wait for its readers");
   app.add_option(
       "--expect", expect,
-      "Comma list of the flight's services (default: every flight node of the manifest)");
+      "Comma list of the flight's services (default: the manifest's flight nodes this scenario "
+      "flies)");
   bool validate_only = false;
   app.add_flag("--validate", validate_only, "Load and check the scenario, then exit");
   if (add_options) add_options(app);
@@ -104,13 +106,19 @@ Service::Service(const std::string& node_name, int argc, char** argv,
       }
     }
     scenario_ = load_scenario(scenario_file, overrides);
+    if (expect.empty()) expected_ = node::flight_nodes(topo, scenario_);
     std::ifstream in(scenario_file, std::ios::binary);
     scenario_text_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
     overrides_ = overrides;
     scenario_digest_ = svc::scenario_digest(scenario_text_, overrides_);
     if (validate_only) {
       std::printf("%s: valid\n", scenario_file.c_str());
-      return;  // not runnable, exit code 0
+      std::string flight;
+      for (const std::string& n : node::flight_nodes(topo, scenario_)) {
+        flight += (flight.empty() ? "" : ",") + n;
+      }
+      std::printf("flight: %s\n", flight.c_str());  // the launcher reads this line
+      return;                                       // not runnable, exit code 0
     }
     if (vendor.empty()) {
       vendor_ = bus::default_vendor();

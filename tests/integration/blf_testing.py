@@ -13,7 +13,9 @@ import gen_bindings  # noqa: E402  (the manifest reader of idl/blf_msgs.idl)
 # The topology manifest of idl/blf_msgs.idl: every topic, and the flight's services.
 MANIFEST = gen_bindings.topology(ROOT / "idl" / "blf_msgs.idl")
 TOPICS = [t["name"] for t in MANIFEST["topics"]]
-SERVICES = [n["name"] for n in MANIFEST["nodes"] if n["role"] != "tool"]
+# The services of a paper-mode flight: every flight node but those that fly only on a scenario
+# key (the state estimator).
+SERVICES = [n["name"] for n in MANIFEST["nodes"] if n["role"] != "tool" and not n["when"]]
 
 _launches = [0]
 

@@ -34,6 +34,12 @@ class Compose(unittest.TestCase):
         self.assertNotIn("--recorded", doc["services"]["recorder"]["command"])
         self.assertIn("realtime", doc["services"]["mixer"]["command"])
 
+    def test_a_when_key_adds_the_nodes_that_fly_on_it(self):
+        doc = yaml.safe_load(generate("--when", "estimator.enabled"))
+        self.assertIn("state_estimator", doc["services"])
+        self.assertEqual(set(doc["services"]), set(SERVICES) | {"state_estimator"})
+        self.assertNotIn("state_estimator", yaml.safe_load(generate())["services"])
+
     @unittest.skipIf(shutil.which("docker-compose") is None, "docker-compose not installed")
     def test_docker_compose_accepts_it(self):
         with tempfile.NamedTemporaryFile("w", suffix=".yaml") as f:

@@ -213,7 +213,8 @@ failsafe: {attitude: {setpoint_timeout_s: 0.1}, position: {track_hold_after_s: 1
 TEST(FaultScenario, BadFaultsNameTheKey) {
   EXPECT_EQ(error_of("faults: {links: [{topic: Nope}]}\n"),
             "f.yaml: faults.links[0].topic: no fault can act on 'Nope' (one of: VehicleState, "
-            "ObstacleTruth, ObstacleTrack, AttitudeSetpoint, ThrustTorque, RotorCommand)");
+            "SensorReadings, StateEstimate, ObstacleTruth, ObstacleTrack, AttitudeSetpoint, "
+            "ThrustTorque, RotorCommand)");
   EXPECT_EQ(error_of("faults: {links: [{topic: ThrustTorque, reader: plant_sim}]}\n"),
             "f.yaml: faults.links[0].reader: 'plant_sim' does not read ThrustTorque");
   EXPECT_EQ(error_of("faults: {links: [{topic: ThrustTorque, writer: mixer}]}\n"),

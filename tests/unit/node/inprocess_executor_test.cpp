@@ -74,7 +74,7 @@ class BarrierMonitor : public node::Node {
 TEST(InProcessExecutor, ANewNodeTakesOneClassAndOneManifestEntry) {
   const Scenario s = load_scenario(kDir + "/s1_stationary.yaml", {"duration_s=8"});
   Topology topo = Topology::standard();
-  topo.add_node({"barrier_monitor", 6, topology::Role::kNode}, {"VehicleState", "ObstacleTrack"});
+  topo.add_node({"barrier_monitor", 7, topology::Role::kNode}, {"VehicleState", "ObstacleTrack"});
 
   nodes::PlantNode plant;
   nodes::PerceptionNode perception;
@@ -119,7 +119,7 @@ TEST(InProcessExecutor, RefusesANodeTheManifestDoesNotKnow) {
 TEST(InProcessExecutor, RefusesAReadTheManifestDoesNotList) {
   const Scenario s = load_scenario(kDir + "/s1_stationary.yaml", {"duration_s=1"});
   Topology topo = Topology::standard();
-  topo.add_node({"barrier_monitor", 6, topology::Role::kNode}, {"VehicleState"});  // no tracks
+  topo.add_node({"barrier_monitor", 7, topology::Role::kNode}, {"VehicleState"});  // no tracks
   nodes::PlantNode plant;
   BarrierMonitor monitor;
   try {

@@ -6,11 +6,13 @@
 namespace blf {
 namespace {
 
-TEST(Topology, StandardManifestHasTheFiveFlightNodesAndTheClock) {
+TEST(Topology, StandardManifestHasTheFlightNodesAndTheClock) {
   const Topology& t = Topology::standard();
   EXPECT_EQ(t.flight_nodes(),
-            (std::vector<std::string>{"plant_sim", "perception", "position_control",
-                                      "attitude_control", "mixer"}));
+            (std::vector<std::string>{"plant_sim", "state_estimator", "perception",
+                                      "position_control", "attitude_control", "mixer"}));
+  EXPECT_EQ(t.node("state_estimator")->when, "estimator.enabled");
+  EXPECT_EQ(t.node("mixer")->when, "");
   ASSERT_NE(t.node("plant_sim"), nullptr);
   EXPECT_EQ(t.node("plant_sim")->role, topology::Role::kClock);
   EXPECT_EQ(t.node("recorder")->role, topology::Role::kTool);
@@ -23,14 +25,22 @@ TEST(Topology, LinksAreEveryNamedWriterReaderPair) {
   for (const LinkDecl& l : Topology::standard().links()) got.push_back(l.topic + ">" + l.reader);
   EXPECT_EQ(got, (std::vector<std::string>{
                      "VehicleState>position_control", "VehicleState>attitude_control",
-                     "ObstacleTruth>perception", "ObstacleTrack>position_control",
-                     "NavigationGoal>position_control", "AttitudeSetpoint>attitude_control",
-                     "ThrustTorque>mixer", "RotorCommand>plant_sim"}));
+                     "SensorReadings>state_estimator", "StateEstimate>position_control",
+                     "StateEstimate>attitude_control", "ObstacleTruth>perception",
+                     "ObstacleTrack>position_control", "NavigationGoal>position_control",
+                     "AttitudeSetpoint>attitude_control", "ThrustTorque>mixer",
+                     "RotorCommand>plant_sim"}));
 }
 
 TEST(Topology, ReadersAmongCountsOnlyRunningConsumers) {
   const Topology& t = Topology::standard();
-  EXPECT_EQ(t.readers_among("VehicleState", t.flight_nodes()), 2);
+  const std::vector<std::string> paper = {"plant_sim", "perception", "position_control",
+                                          "attitude_control", "mixer"};
+  EXPECT_EQ(t.readers_among("VehicleState", paper), 2);
+  // With the state estimator flying, StateEstimate replaces VehicleState for the controllers.
+  EXPECT_EQ(t.readers_among("VehicleState", t.flight_nodes()), 0);
+  EXPECT_EQ(t.readers_among("StateEstimate", t.flight_nodes()), 2);
+  EXPECT_EQ(t.readers_among("SensorReadings", t.flight_nodes()), 1);
   EXPECT_EQ(t.readers_among("VehicleState", {"plant_sim", "attitude_control"}), 1);
   EXPECT_EQ(t.readers_among("ControllerDiagnostics", t.flight_nodes()), 0);
   EXPECT_EQ(t.readers_among("ServiceStatus", {"mixer", "perception"}), 2);  // readers=*
@@ -41,13 +51,13 @@ TEST(Topology, ReadersAmongCountsOnlyRunningConsumers) {
 
 TEST(Topology, AddedNodeReadsWhatItDeclares) {
   Topology t = Topology::standard();
-  t.add_node({"barrier_monitor", 6, topology::Role::kNode}, {"VehicleState", "ObstacleTrack"});
+  t.add_node({"barrier_monitor", 7, topology::Role::kNode}, {"VehicleState", "ObstacleTrack"});
   EXPECT_TRUE(t.reads("barrier_monitor", "VehicleState"));
   EXPECT_EQ(t.inputs_of("barrier_monitor"),
             (std::vector<std::string>{"VehicleState", "ObstacleTrack"}));
-  EXPECT_THROW(t.add_node({"barrier_monitor", 7, topology::Role::kNode}), std::invalid_argument);
-  EXPECT_THROW(t.add_node({"other", 6, topology::Role::kNode}), std::invalid_argument);
-  EXPECT_THROW(t.add_node({"x", 8, topology::Role::kNode}, {"NoSuchTopic"}), std::invalid_argument);
+  EXPECT_THROW(t.add_node({"barrier_monitor", 8, topology::Role::kNode}), std::invalid_argument);
+  EXPECT_THROW(t.add_node({"other", 7, topology::Role::kNode}), std::invalid_argument);
+  EXPECT_THROW(t.add_node({"x", 9, topology::Role::kNode}, {"NoSuchTopic"}), std::invalid_argument);
   EXPECT_FALSE(Topology::standard().reads("barrier_monitor", "VehicleState"));  // a copy
 }
 

@@ -10,6 +10,7 @@
 #include "nodes/perception_node.hpp"
 #include "nodes/plant_node.hpp"
 #include "nodes/position_node.hpp"
+#include "nodes/state_estimator_node.hpp"
 #include "scenario/params.hpp"
 #include "scenario/scenario.hpp"
 
@@ -150,15 +151,16 @@ TEST(MixerNode, StaleInputEngagesTheHoverFailsafe) {
 }
 
 TEST(Nodes, EveryDeclaredParameterSectionIsReadByANode) {
-  const Scenario s = s1();
+  const Scenario s = s1({"estimator.enabled=true"});  // every node flies
   nodes::PlantNode plant;
+  nodes::StateEstimatorNode estimator;
   nodes::PerceptionNode perception;
   nodes::PositionNode position;
   nodes::AttitudeNode attitude;
   nodes::MixerNode mixer;
   std::set<std::string> read;
-  for (node::Node* n :
-       std::initializer_list<node::Node*>{&plant, &perception, &position, &attitude, &mixer}) {
+  for (node::Node* n : std::initializer_list<node::Node*>{&plant, &estimator, &perception,
+                                                          &position, &attitude, &mixer}) {
     n->configure(s);
     read.insert(n->spec().parameters.begin(), n->spec().parameters.end());
   }

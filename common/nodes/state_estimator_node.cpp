@@ -1,0 +1,62 @@
+#include "nodes/state_estimator_node.hpp"
+
+#include "node/msg_convert.hpp"
+
+namespace blf::nodes {
+
+void StateEstimatorNode::configure(const Scenario& s) {
+  s_ = &s;
+  est_.emplace(s.estimator, s.vehicle.gravity_m_s2);
+  have_last_ = false;
+  spec_ = {"state_estimator",
+           node::Trigger::kOnInput,
+           1,
+           s.rates.plant_hz,
+           0.0,
+           {{bus::TopicId::kSensorReadings, 1, false, false}},
+           {bus::TopicId::kStateEstimate},
+           {"estimator"}};
+}
+
+bool StateEstimatorNode::step(const node::StepContext& ctx, const node::Inbox& in,
+                              node::Outbox& out) {
+  const double nominal_dt = 1.0 / s_->rates.plant_hz;
+  for (const msg::SensorReadings& r : in.get<msg::SensorReadings>()) {
+    // The sample period from the stamps (real time: the plant's own steps), nominal at first.
+    const double dt = have_last_ && r.stamp.sim_time_s > last_time_s_
+                          ? r.stamp.sim_time_s - last_time_s_
+                          : nominal_dt;
+    last_time_s_ = r.stamp.sim_time_s;
+    have_last_ = true;
+    est_->update(node::to_sample(r), dt);
+    msg::StateEstimate e{};
+    e.vehicle_id = ctx.vehicle_id;
+    e.stamp = r.stamp;
+    e.stamp.writer_seq = seq_++;
+    if (est_->initialized()) {
+      const QuadState& x = est_->estimate();
+      e.position_m = node::arr3(x.position_m);
+      e.velocity_m_s = node::arr3(x.velocity_m_s);
+      e.euler_rad = node::arr3(x.euler_rad);
+      e.body_rate_rad_s = node::arr3(x.body_rate_rad_s);
+    } else {
+      const msg::VehicleState start = node::initial_state_message(*s_);
+      e.position_m = start.position_m;
+      e.velocity_m_s = start.velocity_m_s;
+      e.euler_rad = start.euler_rad;
+      e.body_rate_rad_s = start.body_rate_rad_s;
+    }
+    e.rotor_speed_rad_s = r.rotor_speed_rad_s;
+    e.gyro_bias_rad_s = node::arr3(est_->gyro_bias());
+    e.position_stddev_m = est_->position_stddev_m();
+    out.publish(e);
+  }
+  return true;
+}
+
+nlohmann::json StateEstimatorNode::report() const {
+  const Vec3 b = est_->gyro_bias();
+  return {{"published", seq_}, {"gyro_bias_rad_s", {b.x(), b.y(), b.z()}}};
+}
+
+}  // namespace blf::nodes

@@ -1,0 +1,29 @@
+#pragma once
+// state_estimator as a node (estimation/state_estimator.hpp): each SensorReadings in, one
+// StateEstimate out, stamped with the readings' origin. Before its first pose fix it publishes
+// the scenario's initial state (the vehicle's known start).
+#include <optional>
+
+#include "estimation/state_estimator.hpp"
+#include "node/node.hpp"
+
+namespace blf::nodes {
+
+class StateEstimatorNode : public node::Node {
+ public:
+  void configure(const Scenario& s) override;
+  const node::NodeSpec& spec() const override { return spec_; }
+  bool step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox& out) override;
+  nlohmann::json report() const override;
+  const StateEstimator& estimator() const { return *est_; }
+
+ private:
+  const Scenario* s_ = nullptr;
+  node::NodeSpec spec_;
+  std::optional<StateEstimator> est_;
+  double last_time_s_ = 0.0;
+  bool have_last_ = false;
+  std::uint64_t seq_ = 0;
+};
+
+}  // namespace blf::nodes
