@@ -25,9 +25,12 @@ void AttitudeNode::configure(const Scenario& s) {
 }
 
 bool AttitudeNode::step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox& out) {
-  for (const msg::VehicleState& m : in.get<msg::VehicleState>()) held_ = m;
+  // The newest state by its stamp: a jittery link can deliver an older one after it.
+  for (const msg::VehicleState& m : in.get<msg::VehicleState>()) {
+    if (m.stamp.sim_time_s >= held_.stamp.sim_time_s) held_ = m;
+  }
   for (const msg::StateEstimate& m : in.get<msg::StateEstimate>()) {
-    held_ = node::as_vehicle_state(m);
+    if (m.stamp.sim_time_s >= held_.stamp.sim_time_s) held_ = node::as_vehicle_state(m);
   }
   for (const msg::AttitudeSetpoint& m : in.get<msg::AttitudeSetpoint>()) {
     sp_held_ = m;

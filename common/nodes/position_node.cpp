@@ -73,9 +73,12 @@ bool PositionNode::step(const node::StepContext& ctx, const node::Inbox& in, nod
     }
     stage_->set_goal(waypoints, g.waypoint_tolerance_m, g.yaw_rad);
   }
-  for (const msg::VehicleState& m : in.get<msg::VehicleState>()) held_ = m;
+  // The newest state by its stamp: a jittery link can deliver an older one after it.
+  for (const msg::VehicleState& m : in.get<msg::VehicleState>()) {
+    if (m.stamp.sim_time_s >= held_.stamp.sim_time_s) held_ = m;
+  }
   for (const msg::StateEstimate& m : in.get<msg::StateEstimate>()) {
-    held_ = node::as_vehicle_state(m);
+    if (m.stamp.sim_time_s >= held_.stamp.sim_time_s) held_ = node::as_vehicle_state(m);
   }
   for (const msg::ObstacleTrack& m : in.get<msg::ObstacleTrack>()) {
     tracks_[index_.at(m.obstacle_id)] = to_track(m);

@@ -22,10 +22,13 @@ bool StateEstimatorNode::step(const node::StepContext& ctx, const node::Inbox& i
                               node::Outbox& out) {
   const double nominal_dt = 1.0 / s_->rates.plant_hz;
   for (const msg::SensorReadings& r : in.get<msg::SensorReadings>()) {
-    // The sample period from the stamps (real time: the plant's own steps), nominal at first.
-    const double dt = have_last_ && r.stamp.sim_time_s > last_time_s_
-                          ? r.stamp.sim_time_s - last_time_s_
-                          : nominal_dt;
+    // A jittery link can deliver an older sample after a newer one: it is dropped, and the next
+    // sample integrates over the whole gap (its period comes from the stamps).
+    if (have_last_ && r.stamp.sim_time_s <= last_time_s_) {
+      ++stale_dropped_;
+      continue;
+    }
+    const double dt = have_last_ ? r.stamp.sim_time_s - last_time_s_ : nominal_dt;
     last_time_s_ = r.stamp.sim_time_s;
     have_last_ = true;
     est_->update(node::to_sample(r), dt);
@@ -56,7 +59,9 @@ bool StateEstimatorNode::step(const node::StepContext& ctx, const node::Inbox& i
 
 nlohmann::json StateEstimatorNode::report() const {
   const Vec3 b = est_->gyro_bias();
-  return {{"published", seq_}, {"gyro_bias_rad_s", {b.x(), b.y(), b.z()}}};
+  return {{"published", seq_},
+          {"stale_dropped", stale_dropped_},
+          {"gyro_bias_rad_s", {b.x(), b.y(), b.z()}}};
 }
 
 }  // namespace blf::nodes

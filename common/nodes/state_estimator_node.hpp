@@ -1,6 +1,7 @@
 #pragma once
 // state_estimator as a node (estimation/state_estimator.hpp): each SensorReadings in, one
-// StateEstimate out, stamped with the readings' origin. Before its first pose fix it publishes
+// StateEstimate out, stamped with the readings' origin; a sample older than one already used is
+// dropped. Before its first pose fix it publishes
 // the scenario's initial state (the vehicle's known start).
 #include <optional>
 
@@ -24,6 +25,7 @@ class StateEstimatorNode : public node::Node {
   double last_time_s_ = 0.0;
   bool have_last_ = false;
   std::uint64_t seq_ = 0;
+  std::uint64_t stale_dropped_ = 0;  // samples older than one already used
 };
 
 }  // namespace blf::nodes
