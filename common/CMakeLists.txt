@@ -17,7 +17,7 @@ target_link_libraries(blf_estimation PUBLIC blf_model PRIVATE blf_warnings)
 
 # The five stages of the system, the metrics and the reports every run writes.
 add_library(blf_sim sim/stages.cpp sim/metrics.cpp sim/setup.cpp sim/step_record.cpp
-                    sim/report.cpp)
+                    sim/report.cpp sim/estimate_error.cpp)
 target_link_libraries(blf_sim PUBLIC blf_control blf_estimation blf_scenario
                                      nlohmann_json::nlohmann_json PRIVATE blf_warnings)
 

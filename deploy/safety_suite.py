@@ -48,6 +48,23 @@ DISTURBANCE_M_S2 = 0.5  # |f_d| / M
 ATT_DEAD_S, ATT_LAG_S = 0.035, 0.06  # tilt response to a step (measured on these gains)
 TORQUE_RESERVE = 0.1    # of the rotor thrust limit, kept for the torques (the filter's default)
 MARGINAL_M = 0.05       # an exit cleared by less than this is within the check's model error
+# The overrides of --real-vehicle: what deploy/scenarios/s*_real_vehicle.yaml add to the
+# safety-filter files (their cascaded gains are the defaults).
+JITTER = "latency_ms: {uniform: [5, 7]}"
+REAL_VEHICLE = [
+    "vehicle.rotors.time_constant_s=0.03", "vehicle.rotors.min_speed_rad_s=150",
+    "attitude_control.law=cascaded", "attitude_control.latency_compensation=true",
+    "sensors={gyro_noise_rad_s: 0.005, gyro_bias_rad_s: [0.01, -0.01, 0.005], "
+    "accel_noise_m_s2: 0.04, accel_bias_m_s2: [0.02, -0.02, 0.03], position_noise_m: 0.005, "
+    "velocity_noise_m_s: 0.05, attitude_noise_rad: 0.01, fix_hz: 100}",
+    "estimator.enabled=true",
+    "position_control.safety_filter.attitude_lag_s=0.17",  # measured, docs/real_vehicle.md
+    "faults={links: [" + ", ".join(
+        "{topic: %s, %s}" % (link, JITTER) for link in (
+            "SensorReadings", "StateEstimate, reader: position_control",
+            "StateEstimate, reader: attitude_control", "AttitudeSetpoint", "ThrustTorque",
+            "RotorCommand")) + "]}",
+]
 COLUMNS = ["family", "file", "pass", "violations", "diverged", "reason", "final_error_m",
            "min_margin_m", "max_rotor_speed_rad_s", "failure", "avoidability", "paper_final_error_m"]
 
@@ -66,6 +83,10 @@ def parse_args(argv):
                    help="position_control.safety_filter.enabled (off = the paper's design)")
     p.add_argument("--latency-ms", type=float, default=20.0,
                    help="latency of VehicleState into position_control (default 20)")
+    p.add_argument("--real-vehicle", action="store_true",
+                   help="fly as deploy/scenarios/s*_real_vehicle.yaml do (docs/real_vehicle.md): "
+                        "30 ms motors, MEMS sensors and the state estimator, 5-7 ms on every "
+                        "link, the cascaded attitude law; replaces --latency-ms")
     p.add_argument("--min-pass", type=float, default=0.99)
     p.add_argument("--timeout", type=float, default=120.0, help="seconds per run")
     p.add_argument("--escape-accel", type=float, default=10.0, metavar="M_S2",
@@ -90,7 +111,9 @@ def command(a, scenario, out, filter_on, decimation, ideal=False):
         return cmd
     sets = [f"vehicle.rotors.max_speed_rad_s={a.rotor_limit:g}",
             f"position_control.safety_filter.enabled={'true' if filter_on else 'false'}"]
-    if a.latency_ms > 0:
+    if a.real_vehicle:
+        sets += REAL_VEHICLE
+    elif a.latency_ms > 0:
         sets.append("faults={links: [{topic: VehicleState, reader: position_control, "
                     f"latency_ms: {a.latency_ms:g}}}]}}")
     for s in sets + a.set:
@@ -417,8 +440,10 @@ def write_markdown(a, entries, rows, path):
                 else f" (REPLACED during the run, now of {a.bin_mtime[-1]})") +
              f"; {len(entries)} scenarios (generator seed "
              f"{a.manifest.get('seed')}, {a.manifest.get('count_per_family')} per family)",
-             f"- rotor limit {a.rotor_limit:g} rad/s, safety filter {a.filter}, VehicleState -> "
-             f"position_control latency {a.latency_ms:g} ms" +
+             f"- rotor limit {a.rotor_limit:g} rad/s, safety filter {a.filter}, " +
+             ("real vehicle (docs/real_vehicle.md: 30 ms motors, MEMS sensors and the estimator, "
+              "5-7 ms on every link, the cascaded law)" if a.real_vehicle else
+              f"VehicleState -> position_control latency {a.latency_ms:g} ms") +
              (f", extra: {', '.join(a.set)}" if a.set else ""),
              f"- pass: 0 safety violations, not diverged, final error < {PASS_ERROR_M} m", "",
              "| family | scenarios | pass | pass rate | violation steps | diverged | failures "

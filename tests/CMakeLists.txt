@@ -45,6 +45,7 @@ target_compile_definitions(scenario_tests PRIVATE
   BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
 gtest_discover_tests(scenario_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS scenario)
 target_sources(scenario_tests PRIVATE scenario/modes_test.cpp scenario/faults_test.cpp
+                                      scenario/real_vehicle_test.cpp
                                       scenario/safety_filter_test.cpp)
 
 # Integration tests: the executables, run as a user runs them.

@@ -1,11 +1,23 @@
 #include "node/closed_loop.hpp"
 
+#include <cmath>
+
 #include "sim/report.hpp"
 
 namespace blf {
 
 ClosedLoopSimulation::ClosedLoopSimulation(const Scenario& s)
-    : plant_([this](StepRecord& r) {
+    : plant_([this, &s](StepRecord& r) {
+        if (s.estimator.enabled) {
+          estimate_error_.truth(static_cast<std::size_t>(std::llround(r.t_s * s.rates.plant_hz)),
+                                *r.state);
+          const long long k = estimator_.estimate_step();
+          if (k > counted_estimate_step_) {
+            estimate_error_.estimate(static_cast<std::size_t>(k),
+                                     estimator_.estimator().estimate());
+            counted_estimate_step_ = k;
+          }
+        }
         if (!on_step_) return;
         r.position_terms = &position_.stage().terms();
         r.fq_hat = position_.stage().fq_hat();
@@ -39,6 +51,18 @@ void add_fault_reports(nlohmann::json& j, const ClosedLoopSimulation& sim) {
        {&sim.position_failsafe(), &sim.attitude_failsafe(), &sim.mixer_failsafe()})
     total += log->activations();
   j["failsafe_activations"] = total;
+}
+
+void add_estimator_report(nlohmann::json& j, const ClosedLoopSimulation& sim) {
+  const EstimateErrorStats e = sim.estimate_error();
+  j["estimator"] = {{"samples", e.samples},
+                    {"position_rms_m", e.position_rms_m},
+                    {"position_max_m", e.position_max_m},
+                    {"velocity_rms_m_s", e.velocity_rms_m_s},
+                    {"velocity_max_m_s", e.velocity_max_m_s},
+                    {"attitude_rms_deg", e.attitude_rms_rad * 180.0 / M_PI},
+                    {"attitude_max_deg", e.attitude_max_rad * 180.0 / M_PI},
+                    {"body_rate_rms_rad_s", e.body_rate_rms_rad_s}};
 }
 
 }  // namespace blf

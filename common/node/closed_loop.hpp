@@ -12,6 +12,7 @@
 #include "nodes/plant_node.hpp"
 #include "nodes/position_node.hpp"
 #include "nodes/state_estimator_node.hpp"
+#include "sim/estimate_error.hpp"
 
 namespace blf {
 
@@ -32,6 +33,8 @@ class ClosedLoopSimulation {
   const PositionStage& position_stage() const { return position_.stage(); }
   const FailsafeLog& attitude_failsafe() const { return attitude_.stage().failsafe(); }
   const FailsafeLog& mixer_failsafe() const { return mixer_.stage().failsafe(); }
+  // With estimator.enabled: the estimate against the truth at each estimate's sample time.
+  EstimateErrorStats estimate_error() const { return estimate_error_.result(); }
 
  private:
   std::vector<node::Node*> flight(const Scenario& s);
@@ -42,10 +45,14 @@ class ClosedLoopSimulation {
   nodes::AttitudeNode attitude_;
   nodes::MixerNode mixer_;
   nodes::StateEstimatorNode estimator_;  // in the flight only when estimator.enabled
+  EstimateErrorAccumulator estimate_error_;
+  long long counted_estimate_step_ = -1;
   node::InProcessExecutor executor_;
 };
 
-// The in-process run's "faults" and "failsafe" blocks of metrics.json.
+// The in-process run's "faults" and "failsafe" blocks of metrics.json, and "estimator" when
+// estimator.enabled.
 void add_fault_reports(nlohmann::json& j, const ClosedLoopSimulation& sim);
+void add_estimator_report(nlohmann::json& j, const ClosedLoopSimulation& sim);
 
 }  // namespace blf

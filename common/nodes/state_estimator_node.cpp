@@ -8,6 +8,7 @@ void StateEstimatorNode::configure(const Scenario& s) {
   s_ = &s;
   est_.emplace(s.estimator, s.vehicle.gravity_m_s2);
   have_last_ = false;
+  estimate_step_ = -1;
   spec_ = {"state_estimator",
            node::Trigger::kOnInput,
            1,
@@ -32,6 +33,7 @@ bool StateEstimatorNode::step(const node::StepContext& ctx, const node::Inbox& i
     last_time_s_ = r.stamp.sim_time_s;
     have_last_ = true;
     est_->update(node::to_sample(r), dt);
+    if (est_->initialized()) estimate_step_ = static_cast<long long>(r.stamp.sim_step);
     msg::StateEstimate e{};
     e.vehicle_id = ctx.vehicle_id;
     e.stamp = r.stamp;

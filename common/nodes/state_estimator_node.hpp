@@ -17,6 +17,8 @@ class StateEstimatorNode : public node::Node {
   bool step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox& out) override;
   nlohmann::json report() const override;
   const StateEstimator& estimator() const { return *est_; }
+  // The plant step of the sensor sample the latest estimate is of (none yet: -1).
+  long long estimate_step() const { return estimate_step_; }
 
  private:
   const Scenario* s_ = nullptr;
@@ -26,6 +28,7 @@ class StateEstimatorNode : public node::Node {
   bool have_last_ = false;
   std::uint64_t seq_ = 0;
   std::uint64_t stale_dropped_ = 0;  // samples older than one already used
+  long long estimate_step_ = -1;
 };
 
 }  // namespace blf::nodes

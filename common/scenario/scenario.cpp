@@ -156,11 +156,6 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
     }
   }
   if (auto es = root.find("estimator")) read_declared(*es, estimator_params(), s.estimator);
-  if (root.has("sensors") && !s.estimator.enabled) {
-    throw ScenarioError(origin, "sensors",
-                        "only the state estimator reads the sensors: set estimator.enabled: true "
-                        "(or remove this section)");
-  }
   if (auto fa = root.find("faults")) s.faults = scenario_detail::read_faults(*fa);
   if (s.faults.seed == 0) s.faults.seed = s.seed;
   if (auto fs = root.find("failsafe")) s.failsafe = scenario_detail::read_failsafe(*fs);

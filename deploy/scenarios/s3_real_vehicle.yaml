@@ -72,7 +72,7 @@ position_control:  # (12)-(14), Theorem 1
     enabled: true
     standoff_m: 0.1                 # delta_0 kept beyond R_i
     barrier_rate_1_s: 5.0           # gamma of hdot >= -gamma h
-    attitude_lag_s: 0.06            # the attitude loop's response lag (measured, docs/safety_filter.md)
+    attitude_lag_s: 0.17            # the cascaded loop with 30 ms motors and 24 ms of inner latency: 63 % of a tilt step at 164 ms (docs/real_vehicle.md)
     predict_state: true             # predict over the state's age with the commands sent
     braking_fraction: 0.8           # of the braking capacity along each obstacle's normal
     thrust_reserve_fraction: 0.1    # of 4 k_l omega_max^2, kept for the torques

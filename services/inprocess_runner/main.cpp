@@ -74,6 +74,15 @@ int main(int argc, char** argv) {
     const blf::RunMetrics& m = sim.metrics();
     nlohmann::json j = metrics_to_json(scenario, m, wall, "inprocess");
     add_fault_reports(j, sim);
+    if (scenario.estimator.enabled) {
+      add_estimator_report(j, sim);
+      const blf::EstimateErrorStats e = sim.estimate_error();
+      std::printf(
+          "estimate vs truth: position %.4f m rms (max %.4f), velocity %.4f m/s rms, "
+          "attitude %.3f deg rms (max %.3f)\n",
+          e.position_rms_m, e.position_max_m, e.velocity_rms_m_s, e.attitude_rms_rad * 180.0 / M_PI,
+          e.attitude_max_rad * 180.0 / M_PI);
+    }
     j["safety_filter"] = blf::safety_filter_to_json(sim.position_stage());
     if (sim.position_stage().filter_enabled()) {
       const blf::SafetyFilterStats& f = sim.position_stage().filter_stats();
