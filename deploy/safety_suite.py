@@ -59,6 +59,8 @@ REAL_VEHICLE = [
     "velocity_noise_m_s: 0.05, attitude_noise_rad: 0.01, fix_hz: 100}",
     "estimator.enabled=true",
     "position_control.safety_filter.attitude_lag_s=0.17",  # measured, docs/real_vehicle.md
+    "position_control.safety_filter.closing_acceleration_over_lag=true",
+    "position_control.safety_filter.barrier_rate_1_s=1.8",  # gamma * lag = 0.3, as for the AMFC
     "faults={links: [" + ", ".join(
         "{topic: %s, %s}" % (link, JITTER) for link in (
             "SensorReadings", "StateEstimate, reader: position_control",

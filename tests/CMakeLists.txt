@@ -134,6 +134,9 @@ set(BLF_PY_TESTS
   LockstepSafetyFilter.test_fastdds LockstepSafetyFilter.test_cyclonedds
   LockstepSafetyFilter.test_mixed
   RealTimeSafetyFilter.test_fastdds RealTimeSafetyFilter.test_cyclonedds
+  LockstepRealVehicle.test_fastdds LockstepRealVehicle.test_cyclonedds
+  LockstepRealVehicle.test_mixed
+  RealTimeRealVehicle.test_fastdds RealTimeRealVehicle.test_cyclonedds
   RealTime.test_s1_rates_and_latency
   LauncherFailures.test_crash_mid_run_names_service_and_leaves_nothing
   LauncherFailures.test_missing_service_times_out_naming_it
@@ -160,7 +163,8 @@ blf_python_tests(test_safety_suite safety 300
   Generator.test_same_seed_gives_identical_bytes
   Generator.test_every_file_loads
   Generator.test_fairness_holds_on_the_output
-  Suite.test_filter_on_at_1213_rad_s_and_20_ms)
+  Suite.test_filter_on_at_1213_rad_s_and_20_ms
+  Suite.test_real_vehicle)
 
 # deploy/: the launcher documents every option.
 add_test(NAME deploy.launch_help COMMAND ${CMAKE_COMMAND} -E env python3 ${PROJECT_SOURCE_DIR}/deploy/launch.py --help)

@@ -34,7 +34,7 @@ Vec3 realised_thrust(const ThrustSet& s, const Vec3& u_in) {
 }
 
 BarrierRow barrier_row(const SafetyFilterParams& prm, const Vec3& p, const Vec3& v,
-                       const FilterObstacle& o, double tau) {
+                       const FilterObstacle& o, double tau, const Vec3& accel_now) {
   const double M = prm.mass_kg, g = prm.gravity_m_s2;
   const Vec3 r = p - o.position_m;
   const double d = std::max(r.norm(), 1e-9);
@@ -74,7 +74,12 @@ BarrierRow barrier_row(const SafetyFilterParams& prm, const Vec3& p, const Vec3&
     return row;
   }
   const double a = row.braking_m_s2;
-  const double s = d - o.radius_m - prm.standoff_m;
+  // Accelerating towards the sphere at a_c < 0 over tau: the speed after tau is ddot + a_c tau,
+  // reached while covering ddot tau + a_c tau^2 / 2, so the braking-distance form below holds
+  // with that speed and s - a_c tau^2 / 2 (zero a_c: coasting, the form as it was).
+  const double a_c = std::min(0.0, n.dot(accel_now));
+  const double s = d - o.radius_m - prm.standoff_m - 0.5 * a_c * tau * tau;
+  const double ddot_lag = ddot + a_c * tau;
   double f = 0.0, df = 0.0, f_turn = 0.0;
   if (s >= 0.0) {
     const double q = std::sqrt(a * a * tau * tau + 2.0 * a * s);
@@ -91,7 +96,7 @@ BarrierRow barrier_row(const SafetyFilterParams& prm, const Vec3& p, const Vec3&
     f = s / tau;
     df = 1.0 / tau;
   }
-  row.h_m_s = ddot + f;
+  row.h_m_s = ddot_lag + f;
   // hdot = d_ddot + f'(s) ddot + (df/da) a_dot >= -gamma h
   row.constraint.b = M * (-prm.barrier_rate_1_s * row.h_m_s - df * ddot - f_turn + base);
   return row;
@@ -131,7 +136,7 @@ double thrust_while_turning(std::span<const HalfSpace> rows, const Vec3& b3, dou
 
 SafetyFilterResult SafetyFilter::filter(const Vec3& u_blf, const Vec3& p, const Vec3& v,
                                         std::span<const FilterObstacle> obstacles, double tau,
-                                        const Vec3& body_z) {
+                                        const Vec3& body_z, const Vec3& accel_now) {
   SafetyFilterResult out;
   out.u_N = u_blf;
   rows_.clear();
@@ -140,7 +145,7 @@ SafetyFilterResult SafetyFilter::filter(const Vec3& u_blf, const Vec3& p, const 
   int worst = -1;
   double worst_violation = 0.0;
   for (const FilterObstacle& o : obstacles) {
-    const BarrierRow row = barrier_row(p_, p, v, o, tau);
+    const BarrierRow row = barrier_row(p_, p, v, o, tau, accel_now);
     if (!row.exit) out.min_barrier_m_s = std::min(out.min_barrier_m_s, row.h_m_s);
     // A row that every producible thrust satisfies cannot bind: leave it out.
     if (row.constraint.b <= -support(p_.thrust, -row.constraint.a).value_N) continue;

@@ -55,9 +55,11 @@ struct BarrierRow {
   bool exit = false;
 };
 
-// The constraint of one obstacle for the state (p, v) and lag tau [s].
+// The constraint of one obstacle for the state (p, v) and lag tau [s]; the present acceleration's
+// component towards the sphere, if any, is held over tau (SafetyFilter::filter).
 BarrierRow barrier_row(const SafetyFilterParams& prm, const Vec3& p_m, const Vec3& v_m_s,
-                       const FilterObstacle& o, double tau_s);
+                       const FilterObstacle& o, double tau_s,
+                       const Vec3& accel_now_m_s2 = Vec3::Zero());
 
 // The downstream's own limiting of a command: the extraction's floor and tilt (fix 1), then the
 // mixer's thrust cap. The filter judges a command by what the vehicle will produce from it.
@@ -89,9 +91,12 @@ class SafetyFilter {
   explicit SafetyFilter(SafetyFilterParams p) : p_(p) {}
   // u_blf from (12a) [N], state (p, v) predicted to when the command applies, lag tau [s],
   // the body z axis in world at that time.
+  // `accel_now_m_s2` [world]: the vehicle's present acceleration; its component towards each
+  // sphere is held over tau_s (zero: coast at the present velocity over tau_s).
   SafetyFilterResult filter(const Vec3& u_blf_N, const Vec3& p_m, const Vec3& v_m_s,
                             std::span<const FilterObstacle> obstacles, double tau_s,
-                            const Vec3& body_z_world = Vec3::UnitZ());
+                            const Vec3& body_z_world = Vec3::UnitZ(),
+                            const Vec3& accel_now_m_s2 = Vec3::Zero());
   const SafetyFilterParams& params() const { return p_; }
 
  private:

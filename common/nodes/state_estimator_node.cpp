@@ -25,37 +25,41 @@ bool StateEstimatorNode::step(const node::StepContext& ctx, const node::Inbox& i
   for (const msg::SensorReadings& r : in.get<msg::SensorReadings>()) {
     // A jittery link can deliver an older sample after a newer one: it is dropped, and the next
     // sample integrates over the whole gap (its period comes from the stamps).
-    if (have_last_ && r.stamp.sim_time_s <= last_time_s_) {
+    if (have_last_ && r.stamp.sim_time_s <= last_stamp_.sim_time_s) {
       ++stale_dropped_;
       continue;
     }
-    const double dt = have_last_ ? r.stamp.sim_time_s - last_time_s_ : nominal_dt;
-    last_time_s_ = r.stamp.sim_time_s;
+    const double dt = have_last_ ? r.stamp.sim_time_s - last_stamp_.sim_time_s : nominal_dt;
+    last_stamp_ = r.stamp;
+    last_rotor_speed_ = r.rotor_speed_rad_s;
     have_last_ = true;
     est_->update(node::to_sample(r), dt);
     if (est_->initialized()) estimate_step_ = static_cast<long long>(r.stamp.sim_step);
-    msg::StateEstimate e{};
-    e.vehicle_id = ctx.vehicle_id;
-    e.stamp = r.stamp;
-    e.stamp.writer_seq = seq_++;
-    if (est_->initialized()) {
-      const QuadState& x = est_->estimate();
-      e.position_m = node::arr3(x.position_m);
-      e.velocity_m_s = node::arr3(x.velocity_m_s);
-      e.euler_rad = node::arr3(x.euler_rad);
-      e.body_rate_rad_s = node::arr3(x.body_rate_rad_s);
-    } else {
-      const msg::VehicleState start = node::initial_state_message(*s_);
-      e.position_m = start.position_m;
-      e.velocity_m_s = start.velocity_m_s;
-      e.euler_rad = start.euler_rad;
-      e.body_rate_rad_s = start.body_rate_rad_s;
-    }
-    e.rotor_speed_rad_s = r.rotor_speed_rad_s;
-    e.gyro_bias_rad_s = node::arr3(est_->gyro_bias());
-    e.position_stddev_m = est_->position_stddev_m();
-    out.publish(e);
   }
+  // One estimate per step, as every node publishes (the lockstep contract), also when the link
+  // delivered nothing new: the held estimate, stamped with the time of its newest sample.
+  msg::StateEstimate e{};
+  e.vehicle_id = ctx.vehicle_id;
+  e.stamp = have_last_ ? last_stamp_ : msg::Provenance{ctx.step, 0.0, 0, 0};
+  e.stamp.sim_step = ctx.step;
+  e.stamp.writer_seq = seq_++;
+  if (est_->initialized()) {
+    const QuadState& x = est_->estimate();
+    e.position_m = node::arr3(x.position_m);
+    e.velocity_m_s = node::arr3(x.velocity_m_s);
+    e.euler_rad = node::arr3(x.euler_rad);
+    e.body_rate_rad_s = node::arr3(x.body_rate_rad_s);
+  } else {
+    const msg::VehicleState start = node::initial_state_message(*s_);
+    e.position_m = start.position_m;
+    e.velocity_m_s = start.velocity_m_s;
+    e.euler_rad = start.euler_rad;
+    e.body_rate_rad_s = start.body_rate_rad_s;
+  }
+  e.rotor_speed_rad_s = last_rotor_speed_;
+  e.gyro_bias_rad_s = node::arr3(est_->gyro_bias());
+  e.position_stddev_m = est_->position_stddev_m();
+  out.publish(e);
   return true;
 }
 

@@ -1,8 +1,9 @@
 #pragma once
-// state_estimator as a node (estimation/state_estimator.hpp): each SensorReadings in, one
-// StateEstimate out, stamped with the readings' origin; a sample older than one already used is
-// dropped. Before its first pose fix it publishes
-// the scenario's initial state (the vehicle's known start).
+// state_estimator as a node (estimation/state_estimator.hpp): the SensorReadings its link
+// delivered in, one StateEstimate out per step, stamped with the newest sample's origin (so its
+// age counts the sensor link and any hold); a sample older than one already used is dropped. Before
+// its first pose fix it publishes the scenario's initial state (the vehicle's known start).
+#include <array>
 #include <optional>
 
 #include "estimation/state_estimator.hpp"
@@ -24,7 +25,8 @@ class StateEstimatorNode : public node::Node {
   const Scenario* s_ = nullptr;
   node::NodeSpec spec_;
   std::optional<StateEstimator> est_;
-  double last_time_s_ = 0.0;
+  msg::Provenance last_stamp_{};  // of the newest sample used
+  std::array<double, 4> last_rotor_speed_{};
   bool have_last_ = false;
   std::uint64_t seq_ = 0;
   std::uint64_t stale_dropped_ = 0;  // samples older than one already used

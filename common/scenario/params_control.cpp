@@ -173,6 +173,13 @@ const ParamSet<SafetyFilterConfig>& safety_filter_params() {
            "track velocity standard deviations added to the closing speed"},
           {"unlimited_thrust_to_weight", &C::unlimited_thrust_to_weight, "", gt(1), "",
            "the thrust bound assumed when the rotors are unlimited"},
+          {"closing_acceleration_over_lag",
+           &C::closing_acceleration_over_lag,
+           "",
+           {},
+           "",
+           "count the present acceleration towards a sphere over the lag, not coasting "
+           "(docs/real_vehicle.md)"},
           {"blf_max_distance_ratio", &C::blf_max_distance_ratio, "", interval(0, true, 1, true),
            "γ_i of (10)", "capped here in (12)-(13) while the filter is on"},
       }};

@@ -129,6 +129,10 @@ struct SafetyFilterConfig {
   // a noisy estimate that jumps across R_i then gives a bounded command, and the filter keeps
   // the distance (docs/safety_filter.md).
   double blf_max_distance_ratio = 0.99;
+  // Count the vehicle's present acceleration towards a sphere (thrust along its body axis) over
+  // the lag, instead of coasting at the present velocity: a slow inner loop that is still
+  // turning towards a sphere keeps accelerating into it meanwhile (docs/real_vehicle.md).
+  bool closing_acceleration_over_lag = false;
 };
 
 // position_control.disturbance_observer: estimates f_d of (2b) and subtracts it from u (12a)

@@ -230,8 +230,18 @@ void PositionStage::apply_filter(double t, double age, const QuadState& x,
   // The time before this command acts: the attitude loop's lag and one position period, plus
   // the state's age when it is not predicted away.
   const double tau = c.attitude_lag_s + dt_ + (c.predict_state ? 0.0 : std::max(age, 0.0));
-  filter_result_ =
-      filter_->filter(command_N_, x.position_m, x.velocity_m_s, filter_obstacles_, tau, body_z_);
+  Vec3 accel = Vec3::Zero();
+  if (c.closing_acceleration_over_lag && !sent_.empty()) {
+    // The acceleration the vehicle has now (its thrust along its body axis), which a slow inner
+    // loop keeps for much of the lag (docs/real_vehicle.md).
+    const double m = s_.vehicle.mass_kg;
+    accel = (sent_.back().u_N.norm() * body_z_ - s_.vehicle.linear_drag_kg_s * x.velocity_m_s +
+             disturbance_estimate_N()) /
+                m -
+            Vec3(0.0, 0.0, s_.vehicle.gravity_m_s2);
+  }
+  filter_result_ = filter_->filter(command_N_, x.position_m, x.velocity_m_s, filter_obstacles_, tau,
+                                   body_z_, accel);
   command_N_ = filter_result_.u_N;
   SafetyFilterStats& st = filter_stats_;
   ++st.steps;

@@ -71,7 +71,7 @@ position_control:  # (12)-(14), Theorem 1
   safety_filter:  # beyond the paper, between (12a) and (29)-(30): docs/safety_filter.md
     enabled: true
     standoff_m: 0.1                 # delta_0 kept beyond R_i
-    barrier_rate_1_s: 5.0           # gamma of hdot >= -gamma h
+    barrier_rate_1_s: 1.8           # gamma of hdot >= -gamma h: gamma * attitude_lag_s = 0.3, as 5 * 0.06 for the AMFC
     attitude_lag_s: 0.17            # the cascaded loop with 30 ms motors and 24 ms of inner latency: 63 % of a tilt step at 164 ms (docs/real_vehicle.md)
     predict_state: true             # predict over the state's age with the commands sent
     braking_fraction: 0.8           # of the braking capacity along each obstacle's normal
@@ -81,6 +81,7 @@ position_control:  # (12)-(14), Theorem 1
     tangential_bias_m_s2: 1.0       # breaks head-on deadlocks
     velocity_sigmas: 2.0            # track velocity std added to the closing speed
     blf_max_distance_ratio: 0.99    # gamma_i of (10) capped in (12)-(13) while the filter is on
+    closing_acceleration_over_lag: true   # a slow inner loop keeps accelerating into a sphere while it turns
   disturbance_observer: {enabled: auto, bandwidth_rad_s: 4.0, max_force_N: 3.0}  # auto: with the filter
 
 attitude_control:  # the cascaded SO(3) law (docs/attitude_control.md); the AMFC numbers stay for law: amfc

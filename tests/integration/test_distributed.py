@@ -54,6 +54,7 @@ class LockstepScenario:
     """Flies one paper scenario on each deployment; mixed into a TestCase per scenario."""
     scenario = None
     domain = None
+    deployments = {}  # a class's own launcher arguments for a deployment
 
     @classmethod
     def setUpClass(cls):
@@ -66,7 +67,8 @@ class LockstepScenario:
 
     def fly(self, deployment):
         out = pathlib.Path(self.tmp.name) / deployment
-        rc, log = launch(SCENARIOS / self.scenario, out, self.domain, *DEPLOYMENTS[deployment])
+        rc, log = launch(SCENARIOS / self.scenario, out, self.domain,
+                         *self.deployments.get(deployment, DEPLOYMENTS[deployment]))
         self.assertEqual(rc, 0, log)
         for pid in pids_started(log):
             self.assertFalse(alive(pid), f"pid {pid} left running\n{log}")
@@ -155,6 +157,43 @@ class RealTimeSafetyFilter(unittest.TestCase):
 
     def test_cyclonedds(self):
         self.fly("cyclonedds", DOMAIN_BASE + 12)
+
+
+class LockstepRealVehicle(LockstepScenario, unittest.TestCase):
+    """S3 on the real vehicle (docs/real_vehicle.md): 30 ms motors, MEMS sensors, the
+    state_estimator process between the plant and the controllers, 5-7 ms on every link and the
+    cascaded law; bitwise the in-process run on each vendor and mixed (the estimator on
+    Cyclone, the controllers on Fast DDS)."""
+    scenario, domain = "s3_real_vehicle.yaml", DOMAIN_BASE + 13
+    deployments = {"mixed": MIXED + ["--vendor-of", "state_estimator=cyclonedds"]}
+
+    def test_mixed(self):
+        m = self.fly("mixed")
+        self.assertIn("state_estimator", m["services"])
+        # One estimate per sample used: jitter reorders about 12 % of them, which are dropped.
+        self.assertGreater(m["services"]["state_estimator"]["published"], 30000)
+
+
+class RealTimeRealVehicle(unittest.TestCase):
+    """The real-vehicle S1 on the wall clock, the estimator process in the loop: 0 violations."""
+
+    def fly(self, vendor, domain):
+        with tempfile.TemporaryDirectory(prefix="blf_rtrv_") as tmp:
+            out = pathlib.Path(tmp)
+            rc, log = launch(SCENARIOS / "s1_real_vehicle.yaml", out, domain,
+                             "--mode", "realtime", "--vendor", vendor, "--set", "duration_s=10")
+            self.assertEqual(rc, 0, log)
+            self.assertRegex(log, r"state_estimator \(pid \d+")
+            m = json.loads((out / "metrics.json").read_text())
+            self.assertFalse(m["diverged"], m["diverged_reason"])
+            self.assertEqual(m["safety_violations"], 0)
+            self.assertGreater(m["services"]["state_estimator"]["published"], 5000)
+
+    def test_fastdds(self):
+        self.fly("fastdds", DOMAIN_BASE + 14)
+
+    def test_cyclonedds(self):
+        self.fly("cyclonedds", DOMAIN_BASE + 15)
 
 
 class RealTime(unittest.TestCase):

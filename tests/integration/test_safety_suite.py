@@ -217,6 +217,29 @@ class Suite(unittest.TestCase):
         self.assertEqual(sum(int(x["violations"]) for x in rows), 0, "\n".join(failures))
         self.assertGreaterEqual(len(rows) - len(failures), 49, "\n".join(failures))
 
+    def test_real_vehicle(self):
+        """--real-vehicle (docs/real_vehicle.md): motors, sensors and the estimator, 5-7 ms on
+        every link, the cascaded law; every scenario of the set safe."""
+        with tempfile.TemporaryDirectory(prefix="blf_safety_suite_rv_") as tmp:
+            out = pathlib.Path(tmp)
+            r = subprocess.run([sys.executable, str(SUITE), str(the_set()), "--out", str(out),
+                                "--bin", str(BIN / "blf_inprocess"), "--jobs", "2",
+                                "--real-vehicle", "--min-pass", "0.7"],
+                               capture_output=True, text=True, timeout=1200)
+            self.assertIn(r.returncode, (0, 1), r.stderr)
+            with open(out / "suite.csv") as f:
+                rows = list(csv.DictReader(f))
+            md = (out / "suite.md").read_text()
+        self.assertEqual(len(rows), 5 * PER_FAMILY)
+        self.assertIn("real vehicle", md)
+        failures = [f"{x['file']}: {x['reason']}" for x in rows if x["pass"] != "True"]
+        # Safety is the claim: 0 violations and nothing diverged, on every scenario.
+        self.assertEqual(sum(int(x["violations"]) for x in rows), 0, "\n".join(failures))
+        self.assertEqual([x["file"] for x in rows if x["diverged"] == "True"], [])
+        # Goal tracking is not: about a fifth end 0.5-0.6 m from the goal, the BLF's oscillation
+        # under f_d = sin t (docs/real_vehicle.md; 80 % and 82 % pass on the 100- and 200-sets).
+        self.assertGreaterEqual(len(rows) - len(failures), 0.7 * len(rows), "\n".join(failures))
+
 
 if __name__ == "__main__":
     unittest.main()
