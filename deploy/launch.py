@@ -219,13 +219,14 @@ class Launcher:
         with self.status_lock:
             return self.status.get(name, {}).get("state")
 
-    def common_args(self, name):
+    def common_args(self, name, expect=True):
         args = [str(self.bin / name), "--scenario", self.a.scenario, "--mode", self.a.mode,
                 "--out", str(self.out), "--domain", str(self.a.domain), "--vendor",
                 self.a.vendors[name], "--input-timeout", str(self.a.input_timeout)]
         for s in self.a.set:
             args += ["--set", s]
-        args += ["--expect", ",".join(self.a.services)]
+        if expect:  # (not while validating: the flight is what --validate tells)
+            args += ["--expect", ",".join(self.a.services)]
         if self.a.record and name != "recorder":
             args += ["--recorded"]
         if name == "recorder":
@@ -236,7 +237,7 @@ class Launcher:
         exe = self.bin / CLOCK
         if not exe.exists():
             sys.exit(f"launch: {exe} not found; build first (deploy/build.sh) or pass --bin-dir")
-        r = subprocess.run(self.common_args(CLOCK) + ["--validate"], env=self.env,
+        r = subprocess.run(self.common_args(CLOCK, expect=False) + ["--validate"], env=self.env,
                            capture_output=True, text=True)
         if r.returncode != 0:
             sys.stderr.write(r.stderr or r.stdout)

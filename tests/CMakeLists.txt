@@ -142,7 +142,8 @@ set(BLF_PY_TESTS
   LauncherFailures.test_missing_service_times_out_naming_it
   LauncherFailures.test_bad_scenario_is_a_clear_error
   LauncherFailures.test_ctrl_c_stops_everything
-  ServiceGuards.test_refuses_without_the_fast_dds_profile)
+  ServiceGuards.test_refuses_without_the_fast_dds_profile
+  ServiceGuards.test_expect_must_be_the_scenarios_flight)
 blf_python_tests(test_distributed distributed 400 ${BLF_PY_TESTS})
 
 # ServiceStatus: blf_status, the launcher's progress, the scenario digest check.

@@ -29,7 +29,6 @@ Wrench wrench_from_rotor_speeds(const RotorGeometry& g, const Vec4& speed) {
       sq[k] = speed[k] * std::abs(speed[k]);
     } else {
       double w = std::max(0.0, speed[k]);
-      if (w > 0.0) w = std::max(w, g.min_speed_rad_s);
       if (g.max_speed_rad_s > 0.0) w = std::min(w, g.max_speed_rad_s);
       sq[k] = w * w;
     }

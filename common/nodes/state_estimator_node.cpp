@@ -8,6 +8,9 @@ void StateEstimatorNode::configure(const Scenario& s) {
   s_ = &s;
   est_.emplace(s.estimator, s.vehicle.gravity_m_s2);
   have_last_ = false;
+  last_stamp_ = {};
+  last_rotor_speed_ = {};
+  stale_dropped_ = 0;
   estimate_step_ = -1;
   spec_ = {"state_estimator",
            node::Trigger::kOnInput,

@@ -145,8 +145,9 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
   if (auto fx = root.find("fixes")) s.fixes = read_fixes(*fx);
   if (auto cc = root.find("chance_constraint")) read_declared(*cc, chance_params(), s.chance);
   if (auto pe = root.find("perception")) read_declared(*pe, perception_params(), s.perception);
-  if (auto se = root.find("sensors")) {
-    read_declared(*se, sensor_params(), s.sensors);
+  if (auto se = root.find("sensors")) read_declared(*se, sensor_params(), s.sensors);
+  if (auto es = root.find("estimator")) read_declared(*es, estimator_params(), s.estimator);
+  if (s.estimator.enabled) {
     const double ratio = s.rates.plant_hz / s.sensors.fix_hz;
     if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-9 * ratio) {
       throw ScenarioError(origin, "sensors.fix_hz",
@@ -155,10 +156,20 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
                               format_number(s.sensors.fix_hz) + ")");
     }
   }
-  if (auto es = root.find("estimator")) read_declared(*es, estimator_params(), s.estimator);
   if (auto fa = root.find("faults")) s.faults = scenario_detail::read_faults(*fa);
   if (s.faults.seed == 0) s.faults.seed = s.seed;
   if (auto fs = root.find("failsafe")) s.failsafe = scenario_detail::read_failsafe(*fs);
+  if (s.estimator.enabled) {
+    for (std::size_t i = 0; i < s.faults.links.size(); ++i) {
+      const fault::LinkFaultSpec& l = s.faults.links[i];
+      if (l.topic == "VehicleState") {
+        throw ScenarioError(origin, "faults.links[" + std::to_string(i) + "].topic",
+                            "with estimator.enabled the controllers read StateEstimate, not "
+                            "VehicleState (a fault there would act on nothing; put it on "
+                            "SensorReadings or StateEstimate)");
+      }
+    }
+  }
   const SafetyFilterConfig& sf = s.position_options.safety_filter;
   const double limit = rotor_thrust_limit_N(s.vehicle.rotors);
   if (sf.enabled && limit > 0.0) {

@@ -163,8 +163,8 @@ enum class AttitudeLaw { kAmfc, kCascaded };
 struct AttitudeOptions {
   AttitudeLaw law = AttitudeLaw::kAmfc;
   CascadedAttitudeParams cascaded;
-  // Predict the attitude and body rate over the age of the state the loop uses (its stamp), with
-  // the rate held and the last torque: R exp([w] age). Off by default (the paper has no latency).
+  // Predict the attitude over the age of the state the loop uses (its stamp), with the body rate
+  // held: R exp([w] age). Off by default (the paper has no latency).
   bool latency_compensation = false;
 };
 

@@ -20,7 +20,11 @@ PlantStage::PlantStage(const Scenario& s)
 
 void PlantStage::apply(const Vec4& rotor_speed_rad_s) {
   command_ = rotor_speed_rad_s;
-  if (!motor_lag_) rotor_ = rotor_speed_rad_s;
+  if (motor_lag_) return;  // the motors follow it in step()
+  // The idle speed applies to a running motor's command; 0 stops it.
+  rotor_ = params_.rotors.min_speed_rad_s > 0.0
+               ? reachable_rotor_speeds(params_.rotors, rotor_speed_rad_s)
+               : rotor_speed_rad_s;
 }
 
 void PlantStage::step(double t, double h) {

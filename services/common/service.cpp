@@ -1,5 +1,6 @@
 #include "service.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 
@@ -106,7 +107,28 @@ Service::Service(const std::string& node_name, int argc, char** argv,
       }
     }
     scenario_ = load_scenario(scenario_file, overrides);
-    if (expect.empty()) expected_ = node::flight_nodes(topo, scenario_);
+    if (expect.empty()) {
+      expected_ = node::flight_nodes(topo, scenario_);
+    } else {
+      const auto listed = [&](const std::string& n) {
+        return std::find(expected_.begin(), expected_.end(), n) != expected_.end();
+      };
+      // A subset is a partial flight (tests, a missing service's timeout); but a when= node the
+      // scenario turns on carries the controllers' input, and one it turns off has no inputs.
+      for (const std::string& n : node::flight_nodes(topo, scenario_)) {
+        if (!topo.node(n)->when.empty() && !listed(n)) {
+          throw ServiceError("--expect lacks " + n + ", which this scenario flies (" +
+                             topo.node(n)->when + ")");
+        }
+      }
+      for (const std::string& n : expected_) {
+        const NodeDecl* d = topo.node(n);
+        if (d->role != topology::Role::kTool && !node::in_flight(*d, scenario_)) {
+          throw ServiceError("--expect: " + n + " does not fly in this scenario (" + d->when +
+                             " is false)");
+        }
+      }
+    }
     std::ifstream in(scenario_file, std::ios::binary);
     scenario_text_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
     overrides_ = overrides;

@@ -170,8 +170,8 @@ class LockstepRealVehicle(LockstepScenario, unittest.TestCase):
     def test_mixed(self):
         m = self.fly("mixed")
         self.assertIn("state_estimator", m["services"])
-        # One estimate per sample used: jitter reorders about 12 % of them, which are dropped.
-        self.assertGreater(m["services"]["state_estimator"]["published"], 30000)
+        # One estimate per plant step (60 s at 1 kHz).
+        self.assertEqual(m["services"]["state_estimator"]["published"], 60000)
 
 
 class RealTimeRealVehicle(unittest.TestCase):
@@ -187,7 +187,7 @@ class RealTimeRealVehicle(unittest.TestCase):
             m = json.loads((out / "metrics.json").read_text())
             self.assertFalse(m["diverged"], m["diverged_reason"])
             self.assertEqual(m["safety_violations"], 0)
-            self.assertGreater(m["services"]["state_estimator"]["published"], 5000)
+            self.assertGreater(m["services"]["state_estimator"]["published"], 5000)  # 10 s
 
     def test_fastdds(self):
         self.fly("fastdds", DOMAIN_BASE + 14)
@@ -290,6 +290,26 @@ class ServiceGuards(unittest.TestCase):
                               "SKIP_DEFAULT_XML_FILE": "1"})
         self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
         self.assertIn("FASTRTPS_DEFAULT_PROFILES_FILE", r.stdout + r.stderr)
+
+    def test_expect_must_be_the_scenarios_flight(self):
+        """A hand-made --expect (a compose file, a script) that leaves out the state estimator of
+        a real-vehicle scenario, or adds it to a paper one, is refused naming it."""
+        paper = ["plant_sim", "perception", "position_control", "attitude_control", "mixer"]
+
+        def validate(scenario, expect):
+            return subprocess.run([str(BIN / "plant_sim"), "--scenario", str(SCENARIOS / scenario),
+                                   "--expect", ",".join(expect), "--validate"],
+                                  capture_output=True, text=True, timeout=30)
+        r = validate("s1_real_vehicle.yaml", paper)
+        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+        self.assertIn("--expect lacks state_estimator", r.stdout + r.stderr)
+        r = validate("s1_stationary.yaml", paper + ["state_estimator"])
+        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+        self.assertIn("state_estimator does not fly in this scenario (estimator.enabled is false)",
+                      r.stdout + r.stderr)
+        r = validate("s1_real_vehicle.yaml", paper + ["state_estimator"])
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("flight: plant_sim,state_estimator,perception", r.stdout)
 
 
 if __name__ == "__main__":

@@ -78,6 +78,17 @@ TEST(Motors, LagDelaysTheClimbOfAThrustStep) {
   EXPECT_GT(slow.velocity_m_s.z(), fast.velocity_m_s.z() - 1.5 * a_full * 0.03);
 }
 
+TEST(Motors, ACommandOfZeroStopsALaggedMotorDespiteTheIdleSpeed) {
+  QuadrotorParams q;
+  q.rotors = lagged(0.03);  // idle 150 rad/s
+  Vec4 w = Vec4::Constant(700.0);
+  for (int k = 0; k < 1000; ++k) w = motor_speeds_after(q.rotors, w, Vec4::Zero(), 1e-3);
+  EXPECT_LT(w.maxCoeff(), 700.0 * std::exp(-1.0 / 0.03) * 1.0001);  // e^-33 of 700: stopped
+  EXPECT_LT(wrench_from_rotor_speeds(q.rotors, w).thrust_N, 1e-20);
+  // A running motor's command below idle turns at idle.
+  EXPECT_EQ(reachable_rotor_speeds(q.rotors, Vec4::Constant(40.0)), Vec4::Constant(100.0));
+}
+
 TEST(Sensors, PerfectSensorsGiveTheTruthAndTheSpecificForce) {
   SensorModel m({}, 7);
   QuadState x;

@@ -108,6 +108,28 @@ TEST(DeclaredParams, InRangeValuesOfEveryBoundAreAccepted) {
   EXPECT_THROW(load_scenario(kS1, {"fixes.thrust_floor.tilt_limit_deg=90"}), ScenarioError);
 }
 
+TEST(DeclaredParams, TheEstimatorChecksItsFixRateAndRefusesFaultsOnTheStateItReplaces) {
+  const std::string key = [] {
+    try {
+      load_scenario(kS1, {"estimator.enabled=true", "rates.plant_hz=250", "rates.attitude_hz=250",
+                          "rates.position_hz=50", "rates.perception_hz=50"});
+    } catch (const ScenarioError& e) {
+      return e.key();
+    }
+    return std::string("(accepted)");
+  }();
+  EXPECT_EQ(key, "sensors.fix_hz");  // the default 100 Hz does not divide 250 Hz
+  try {
+    load_scenario(kS1, {"estimator.enabled=true",
+                        "faults.links=[{topic: VehicleState, reader: position_control}]"});
+    ADD_FAILURE() << "a fault on VehicleState was accepted with the estimator";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.key(), "faults.links[0].topic");
+  }
+  EXPECT_NO_THROW(load_scenario(
+      kS1, {"estimator.enabled=true", "faults.links=[{topic: StateEstimate, latency_ms: 5}]"}));
+}
+
 TEST(DeclaredParams, DegreesAreStoredInRadians) {
   const Scenario s =
       load_scenario(kS1, {"fixes.thrust_floor.tilt_limit_deg=45", "goal.yaw_deg=30"});
