@@ -140,6 +140,18 @@ int Topology::readers_among(std::string_view topic_name,
   return count;
 }
 
+bool Topology::written_among(std::string_view topic_name,
+                             const std::vector<std::string>& running) const {
+  const auto is_running = [&](const std::string& n) {
+    return std::find(running.begin(), running.end(), n) != running.end();
+  };
+  const TopicDecl* d = topic(topic_name);
+  if (d == nullptr || d->writer == "*" || !is_running(d->writer)) return false;
+  return d->readers.empty() ||
+         std::any_of(d->readers.begin(), d->readers.end(),
+                     [&](const auto& r) { return r == "*" || is_running(r); });
+}
+
 std::vector<LinkDecl> Topology::links() const {
   std::vector<LinkDecl> out;
   for (const TopicDecl& t : topics_) {

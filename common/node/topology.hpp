@@ -64,6 +64,9 @@ class Topology {
   // A reader of a topic that another topic replaces (replaces=) reads it only while the other
   // topic's writer is not running.
   int readers_among(std::string_view topic, const std::vector<std::string>& running) const;
+  // Whether `topic` is written in a flight of `running`: its named writer runs, and it has no
+  // readers or one of them runs (SensorReadings goes out only to a flying state estimator).
+  bool written_among(std::string_view topic, const std::vector<std::string>& running) const;
   // Every (topic, writer, reader) pair with a named writer and reader.
   std::vector<LinkDecl> links() const;
 

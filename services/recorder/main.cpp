@@ -151,14 +151,12 @@ int main(int argc, char** argv) {
     BLF_FOR_EACH_TOPIC_TYPE_NAME(BLF_RECORD_TOPIC)
 #undef BLF_RECORD_TOPIC
     if (channels.empty()) throw svc::ServiceError("--topics: no known topic in '" + only + "'");
-    // Topics with a named writer among the flight's services (the manifest, idl/blf_msgs.idl);
-    // one any node may write (a monitor's) is recorded when it appears.
+    // Topics written in this flight (the manifest, idl/blf_msgs.idl: a named writer among the
+    // flight's services, and a reader among them if it has any); one any node may write (a
+    // monitor's) is recorded when it appears.
     const Topology& topo = Topology::standard();
     auto has_writer = [&](const std::string& topic) {
-      const TopicDecl* d = topo.topic(topic);
-      const auto& running = s.expected();
-      return d != nullptr && d->writer != "*" &&
-             std::find(running.begin(), running.end(), d->writer) != running.end();
+      return topo.written_among(topic, s.expected());
     };
     s.wait_for(
         [&] {

@@ -16,6 +16,11 @@ TOPICS = [t["name"] for t in MANIFEST["topics"]]
 # The services of a paper-mode flight: every flight node but those that fly only on a scenario
 # key (the state estimator).
 SERVICES = [n["name"] for n in MANIFEST["nodes"] if n["role"] != "tool" and not n["when"]]
+# Topics a paper-mode flight does not write: a grounded writer, or readers that are all grounded
+# (SensorReadings, StateEstimate; as Topology::written_among decides).
+_GROUNDED = {n["name"] for n in MANIFEST["nodes"] if n["when"]}
+PAPER_UNWRITTEN = [t["name"] for t in MANIFEST["topics"]
+                   if t["writer"] in _GROUNDED or (t["readers"] and set(t["readers"]) <= _GROUNDED)]
 
 _launches = [0]
 

@@ -20,7 +20,7 @@ BIN = pathlib.Path(os.environ.get("BLF_BIN_DIR", ROOT / "build" / "services"))
 S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
 CHECK_DIR = ROOT / "tests" / "mcap_check"
 CHECKER = CHECK_DIR / "check_recording.mjs"
-from blf_testing import MANIFEST, TOPICS  # noqa: E402  (the manifest's, idl/blf_msgs.idl)
+from blf_testing import MANIFEST, PAPER_UNWRITTEN, TOPICS  # noqa: E402  (idl/blf_msgs.idl)
 MONITOR_ONLY = [t["name"] for t in MANIFEST["topics"] if t["writer"] == "*" and not t["readers"]]
 # vendor -> DDS domain: 95 and 96 by default, shifted like the other tests' by
 # $BLF_TEST_DOMAIN_BASE. Two runs of this test at once on the same domains see each other's
@@ -108,8 +108,9 @@ class FoxgloveReaders(unittest.TestCase):
         self.assertTrue(s["ok"], s)
         self.assertEqual(sorted(s["topics"]), sorted(TOPICS))
         for topic, t in s["topics"].items():
-            # A topic only a monitor node writes (writer=* in the manifest) is empty here.
-            if MONITOR_ONLY.count(topic) == 0:
+            # A topic only a monitor node writes (writer=* in the manifest), or one only the
+            # state estimator's flight has, is empty here.
+            if MONITOR_ONLY.count(topic) == 0 and topic not in PAPER_UNWRITTEN:
                 self.assertGreater(t["messages"], 0, topic)
             self.assertEqual(t["decoded"], t["messages"], topic)
             self.assertEqual(t["statistics"], t["messages"], topic)

@@ -42,11 +42,12 @@ import { parseIDL } from "@foxglove/omgidl-parser";
 import { MessageReader, MessageWriter } from "@foxglove/omgidl-serialization";
 
 const HERE = path.dirname(fileURLToPath(import.meta.url));
-const TOPICS = ["VehicleState", "ObstacleTruth", "ObstacleTrack", "NavigationGoal",
-  "AttitudeSetpoint", "ThrustTorque", "RotorCommand", "ControllerDiagnostics", "BarrierClearance",
-  "ServiceStatus"];
-// Written only by a monitor node (idl/blf_msgs.idl, writer=*): empty in a flight without one.
-const MONITOR_TOPICS = new Set(["BarrierClearance"]);
+const TOPICS = ["VehicleState", "SensorReadings", "StateEstimate", "ObstacleTruth", "ObstacleTrack",
+  "NavigationGoal", "AttitudeSetpoint", "ThrustTorque", "RotorCommand", "ControllerDiagnostics",
+  "BarrierClearance", "ServiceStatus"];
+// Written only by a monitor node (idl/blf_msgs.idl, writer=*), or only when the state estimator
+// flies (docs/estimation.md): empty in a paper-mode flight.
+const MONITOR_TOPICS = new Set(["BarrierClearance", "SensorReadings", "StateEstimate"]);
 // docs/qos.md: state topics are transient-local in both modes, streams volatile.
 const TRANSIENT_LOCAL = new Set(["NavigationGoal", "ServiceStatus"]);
 const QOS_KEYS = ["reliability", "history", "durability"];

@@ -41,6 +41,12 @@ TEST(Topology, ReadersAmongCountsOnlyRunningConsumers) {
   EXPECT_EQ(t.readers_among("VehicleState", t.flight_nodes()), 0);
   EXPECT_EQ(t.readers_among("StateEstimate", t.flight_nodes()), 2);
   EXPECT_EQ(t.readers_among("SensorReadings", t.flight_nodes()), 1);
+  // What a flight writes: SensorReadings only to a flying estimator; diagnostics always.
+  EXPECT_FALSE(t.written_among("SensorReadings", paper));
+  EXPECT_FALSE(t.written_among("StateEstimate", paper));
+  EXPECT_TRUE(t.written_among("SensorReadings", t.flight_nodes()));
+  EXPECT_TRUE(t.written_among("ControllerDiagnostics", paper));
+  EXPECT_FALSE(t.written_among("BarrierClearance", paper));  // writer=*: when it appears
   EXPECT_EQ(t.readers_among("VehicleState", {"plant_sim", "attitude_control"}), 1);
   EXPECT_EQ(t.readers_among("ControllerDiagnostics", t.flight_nodes()), 0);
   EXPECT_EQ(t.readers_among("ServiceStatus", {"mixer", "perception"}), 2);  // readers=*
