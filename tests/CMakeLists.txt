@@ -190,6 +190,13 @@ add_test(NAME plots.figures
 set_tests_properties(plots.figures PROPERTIES LABELS plots TIMEOUT 300
   ENVIRONMENT "BLF_BIN_DIR=${CMAKE_BINARY_DIR}/services")
 
+# deploy/plot_real_vehicle.py: the figures of docs/real_vehicle.md from short flights.
+add_test(NAME plots.real_vehicle
+         COMMAND ${Python3_EXECUTABLE} -m unittest -v test_plot_real_vehicle
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/integration)
+set_tests_properties(plots.real_vehicle PROPERTIES LABELS plots TIMEOUT 300
+  ENVIRONMENT "BLF_BIN_DIR=${CMAKE_BINARY_DIR}/services")
+
 # Faults in the seam through the real processes: a faulty lockstep flight is the in-process one,
 # bit for bit; failsafe transitions on ServiceStatus; wall-clock latency in real time; crash and
 # restart mid-flight.
