@@ -131,6 +131,9 @@ def estimate(bin_dir, out, seconds, domain):
                  f"{np.sqrt(np.mean(np.square(ea))):.2f} deg)")
     fig.tight_layout()
     fig.savefig(out / "estimate.png", dpi=110)
+    print(f"estimate vs truth: {len(t)} samples, position rms "
+          f"{1e3 * np.sqrt(np.mean(np.square(ep))):.2f} mm, attitude rms "
+          f"{np.sqrt(np.mean(np.square(ea))):.3f} deg")
 
 
 def main(argv):

@@ -1,6 +1,7 @@
 """deploy/plot_real_vehicle.py: both figures of docs/real_vehicle.md from a short flight each (the
 in-process S1 under both laws, and a recorded real-vehicle S1 through the launcher)."""
 import pathlib
+import re
 import subprocess
 import sys
 import tempfile
@@ -17,6 +18,14 @@ class PlotRealVehicle(unittest.TestCase):
                                 "--domain", str(fresh_domain())],
                                capture_output=True, text=True, timeout=240)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            # The recorded estimate against the recorded truth, as the figure shows it: within
+            # 1 cm and 0.5 deg rms with 5 mm / 0.57 deg fixes (docs/estimation.md).
+            m = re.search(r"estimate vs truth: (\d+) samples, position rms ([\d.]+) mm, "
+                          r"attitude rms ([\d.]+) deg", r.stdout)
+            self.assertIsNotNone(m, r.stdout)
+            self.assertGreater(int(m.group(1)), 2000)
+            self.assertLess(float(m.group(2)), 10.0)
+            self.assertLess(float(m.group(3)), 0.5)
             for name in ("tracking.png", "estimate.png"):
                 png = pathlib.Path(tmp) / name
                 self.assertTrue(png.exists(), name)
