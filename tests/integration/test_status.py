@@ -52,8 +52,11 @@ class Status(unittest.TestCase):
             for st in lines[1:]:
                 states.setdefault(st["service"], []).append(st["state"])
             self.assertEqual(set(states), set(SERVICES), out)
+            # The clock goes from READY to RUNNING at once (it is ready last, when every peer is),
+            # and ServiceStatus keeps the last sample only (docs/qos.md): a monitor that matched
+            # the plant's writer late sees it running. Every other service waits in READY.
             for name, seen in states.items():
-                self.assertIn("ready", seen, name)
+                self.assertIn("running" if name == "plant_sim" else "ready", seen, name)
             self.assertEqual(states["plant_sim"][-1], "finished")
             self.assertIn("running", states["plant_sim"])
             last = [st for st in lines[1:] if st["service"] == "plant_sim"][-1]
