@@ -60,24 +60,31 @@ QuadState axpy(const QuadState& s, double h, const QuadState& d) {
   return {s.position_m + h * d.position_m, s.velocity_m_s + h * d.velocity_m_s,
           s.euler_rad + h * d.euler_rad, s.body_rate_rad_s + h * d.body_rate_rad_s};
 }
-}  // namespace
 
-QuadState rk4_step(const QuadrotorParams& q, const Disturbance& dist, const QuadState& s,
-                   const Vec4& rotor_speed_rad_s, double t, double h) {
-  const Wrench w = wrench_from_rotor_speeds(q.rotors, rotor_speed_rad_s);
-  auto f = [&](const QuadState& x, double tt) {
+// RK4 over [t, t + h] with the wrench at its three distinct nodes (t, t + h/2, t + h).
+QuadState rk4_with_wrenches(const QuadrotorParams& q, const Disturbance& dist, const QuadState& s,
+                            const Wrench& w0, const Wrench& wm, const Wrench& w1, double t,
+                            double h) {
+  auto f = [&](const QuadState& x, const Wrench& w, double tt) {
     return dynamics(q, x, w, dist.force_N.value(tt), dist.torque_N_m.value(tt));
   };
-  const QuadState k1 = f(s, t);
-  const QuadState k2 = f(axpy(s, 0.5 * h, k1), t + 0.5 * h);
-  const QuadState k3 = f(axpy(s, 0.5 * h, k2), t + 0.5 * h);
-  const QuadState k4 = f(axpy(s, h, k3), t + h);
+  const QuadState k1 = f(s, w0, t);
+  const QuadState k2 = f(axpy(s, 0.5 * h, k1), wm, t + 0.5 * h);
+  const QuadState k3 = f(axpy(s, 0.5 * h, k2), wm, t + 0.5 * h);
+  const QuadState k4 = f(axpy(s, h, k3), w1, t + h);
   QuadState out = s;
   out = axpy(out, h / 6.0, k1);
   out = axpy(out, h / 3.0, k2);
   out = axpy(out, h / 3.0, k3);
   out = axpy(out, h / 6.0, k4);
   return out;
+}
+}  // namespace
+
+QuadState rk4_step(const QuadrotorParams& q, const Disturbance& dist, const QuadState& s,
+                   const Vec4& rotor_speed_rad_s, double t, double h) {
+  const Wrench w = wrench_from_rotor_speeds(q.rotors, rotor_speed_rad_s);
+  return rk4_with_wrenches(q, dist, s, w, w, w, t, h);
 }
 
 Vec4 reachable_rotor_speeds(const RotorGeometry& g, const Vec4& command) {
@@ -107,19 +114,7 @@ QuadState rk4_step_with_motors(const QuadrotorParams& q, const Disturbance& dist
       wrench_from_rotor_speeds(q.rotors, motor_speeds_after(q.rotors, speed, command, 0.5 * h));
   const Wrench w1 =
       wrench_from_rotor_speeds(q.rotors, motor_speeds_after(q.rotors, speed, command, h));
-  auto f = [&](const QuadState& x, const Wrench& w, double tt) {
-    return dynamics(q, x, w, dist.force_N.value(tt), dist.torque_N_m.value(tt));
-  };
-  const QuadState k1 = f(s, w0, t);
-  const QuadState k2 = f(axpy(s, 0.5 * h, k1), wm, t + 0.5 * h);
-  const QuadState k3 = f(axpy(s, 0.5 * h, k2), wm, t + 0.5 * h);
-  const QuadState k4 = f(axpy(s, h, k3), w1, t + h);
-  QuadState out = s;
-  out = axpy(out, h / 6.0, k1);
-  out = axpy(out, h / 3.0, k2);
-  out = axpy(out, h / 3.0, k3);
-  out = axpy(out, h / 6.0, k4);
-  return out;
+  return rk4_with_wrenches(q, dist, s, w0, wm, w1, t, h);
 }
 
 double hover_rotor_speed(const QuadrotorParams& q) {
