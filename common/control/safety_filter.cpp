@@ -134,6 +134,26 @@ double thrust_while_turning(std::span<const HalfSpace> rows, const Vec3& b3, dou
   return std::max(dec, inc) < at_cmd - 1e-9 ? hi : f_cmd;
 }
 
+Vec3 SafetyFilter::relax_least_urgent(const Vec3& target, SafetyFilterResult& out) {
+  // Most urgent first: the smallest barrier value (an exit row's is minus the outward
+  // acceleration it needs). Ties keep the obstacle order, so runs stay reproducible.
+  order_.resize(rows_.size());
+  for (std::size_t i = 0; i < order_.size(); ++i) order_[i] = static_cast<int>(i);
+  std::stable_sort(order_.begin(), order_.end(),
+                   [&](int i, int j) { return info_[i].h_m_s < info_[j].h_m_s; });
+  kept_.clear();
+  for (const int i : order_) kept_.push_back(rows_[i]);
+  while (kept_.size() > 1) {
+    kept_.pop_back();
+    ++out.relaxed_rows;
+    const SetProjection sol = project_intersection(p_.thrust, kept_, target);
+    out.solver_iterations += sol.iterations;
+    if (sol.feasible) return sol.u;
+  }
+  // Not even the most urgent row alone: brake along its normal as hard as the rotors can.
+  return support(p_.thrust, kept_.front().a).u_N;
+}
+
 SafetyFilterResult SafetyFilter::filter(const Vec3& u_blf, const Vec3& p, const Vec3& v,
                                         std::span<const FilterObstacle> obstacles, double tau,
                                         const Vec3& body_z, const Vec3& accel_now) {
@@ -183,11 +203,7 @@ SafetyFilterResult SafetyFilter::filter(const Vec3& u_blf, const Vec3& p, const 
   if (sol.feasible) {
     out.u_N = sol.u;
   } else {
-    // Maximum braking along the violated normals, weighted by how much each is violated.
-    Vec3 dir = Vec3::Zero();
-    for (const HalfSpace& hs : rows_) dir += std::max(0.0, hs.b - hs.a.dot(sol.u)) * hs.a;
-    if (dir.norm() < 1e-9) dir = rows_[worst].a;
-    out.u_N = support(p_.thrust, dir).u_N;
+    out.u_N = relax_least_urgent(target, out);
     out.fallback = true;
   }
   out.change_N = (out.u_N - u_real).norm();

@@ -68,7 +68,8 @@ Vec3 realised_thrust(const ThrustSet& s, const Vec3& u_N);
 struct SafetyFilterResult {
   Vec3 u_N = Vec3::Zero();         // the command to extract attitude and thrust from
   bool constrained = false;        // an obstacle constraint changed the command
-  bool fallback = false;           // infeasible: maximum braking away from the violated ones
+  bool fallback = false;           // infeasible: the least urgent rows relaxed (below)
+  int relaxed_rows = 0;            // rows dropped, most slack first, before the rest was feasible
   int active = 0;                  // obstacle constraints violated by the BLF command
   double change_N = 0.0;           // |u - u_blf|
   double min_barrier_m_s = 1e300;  // min_i h_i (standard barriers)
@@ -100,9 +101,16 @@ class SafetyFilter {
   const SafetyFilterParams& params() const { return p_; }
 
  private:
+  // No admissible command: drop the rows with the most slack (largest h) one at a time until
+  // the rest admit one, the nearest such to `target`; with one row left and still infeasible,
+  // the thrust set's support point along its normal (the hardest braking away from it).
+  Vec3 relax_least_urgent(const Vec3& target, SafetyFilterResult& out);
+
   SafetyFilterParams p_;
   std::vector<HalfSpace> rows_;  // reused: no allocation per call once warm
   std::vector<BarrierRow> info_;
+  std::vector<int> order_;
+  std::vector<HalfSpace> kept_;
 };
 
 }  // namespace blf

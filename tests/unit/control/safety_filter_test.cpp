@@ -146,6 +146,41 @@ TEST(SafetyFilter, FallsBackToMaximumBrakingWhenInfeasible) {
   EXPECT_LT(r.u_N.x(), -10.0);  // away from the nearer sphere, on the right
 }
 
+// No admissible command: the rows with the most slack go first. Here (start_inside_093 of the
+// generated suite at t = 0) the exit row needs the whole capacity outwards, which the rate limit
+// of two far spheres beyond it forbids; a violation-weighted blend of the normals pointed the
+// thrust back into the sphere the vehicle had to leave.
+TEST(SafetyFilter, RelaxesTheSlackestRowsFirstWhenInfeasible) {
+  SafetyFilterParams prm = params();
+  prm.barrier_rate_1_s = 1.8;  // docs/real_vehicle.md
+  SafetyFilter f(prm);
+  const Vec3 p(2.85, -8.876, 1.39);
+  FilterObstacle exiting, crossing, far;
+  exiting.position_m = Vec3(2.874, -10.934, 0.604);
+  exiting.velocity_m_s = Vec3(-0.2133, -0.7842, -0.4092);
+  exiting.radius_m = 2.662;
+  exiting.exiting = true;
+  exiting.exit_time_s = 0.5;
+  crossing.position_m = Vec3(4.746, -7.594, 2.716);
+  crossing.velocity_m_s = Vec3(-0.8953, 1.0819, 0.0);
+  crossing.radius_m = 0.614;
+  far.position_m = Vec3(1.906, -4.389, 5.557);
+  far.radius_m = 2.054;
+  const std::vector<FilterObstacle> obs{exiting, crossing, far};
+  const Vec3 n = (p - exiting.position_m).normalized();
+  const SafetyFilterResult r = f.filter(Vec3(1.65, 9.89, 23.4), p, Vec3::Zero(), obs, 0.175);
+  EXPECT_TRUE(r.fallback);
+  EXPECT_GE(r.relaxed_rows, 1);
+  EXPECT_TRUE(contains(params().thrust, r.u_N, 1e-9));
+  // The exit row holds (the old blend gave n.u < 0), and the row that was kept next too.
+  const BarrierRow exit_row = barrier_row(prm, p, Vec3::Zero(), exiting, 0.175);
+  ASSERT_TRUE(exit_row.exit);
+  EXPECT_GT(exit_row.constraint.b, 0.5 * support(prm.thrust, n).value_N);  // a real demand
+  EXPECT_GE(n.dot(r.u_N), exit_row.constraint.b - 1e-6);
+  const BarrierRow kept = barrier_row(prm, p, Vec3::Zero(), crossing, 0.175);
+  EXPECT_GE(kept.constraint.a.dot(r.u_N), kept.constraint.b - 1e-6);
+}
+
 // A start inside a sphere: the exit constraint asks for outward acceleration, bounded by the
 // rotors, and none once the schedule is already met.
 TEST(SafetyFilter, ExitConstraintIsBoundedAndVanishesWhenMet) {
