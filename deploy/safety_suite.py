@@ -58,6 +58,7 @@ REAL_VEHICLE = [
     "accel_noise_m_s2: 0.04, accel_bias_m_s2: [0.02, -0.02, 0.03], position_noise_m: 0.005, "
     "velocity_noise_m_s: 0.05, attitude_noise_rad: 0.01, fix_hz: 100}",
     "estimator.enabled=true",
+    "failsafe.mixer.input_timeout_s=0.05",  # the chain to the mixer is up to 24 ms old
     "position_control.safety_filter.attitude_lag_s=0.17",  # measured, docs/real_vehicle.md
     "position_control.safety_filter.closing_acceleration_over_lag=true",
     "position_control.safety_filter.barrier_rate_1_s=1.8",  # gamma * lag = 0.3, as for the AMFC

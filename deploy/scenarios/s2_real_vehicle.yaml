@@ -129,6 +129,11 @@ estimator:
   position_noise_m: 0.005
   velocity_noise_m_s: 0.05
 
+# The mixer judges a ThrustTorque by the age of the state it derives from: three links of 5-7 ms
+# make that up to 24 ms, so the default 20 ms timeout would hover on commands that are in time.
+failsafe:
+  mixer: {input_timeout_s: 0.05}
+
 # 5 ms plus 0-2 ms uniform jitter on every link of the chain (docs/faults.md).
 faults:
   links:

@@ -25,13 +25,16 @@ const std::vector<std::string> kFiles = {"s1_real_vehicle.yaml", "s2_real_vehicl
 struct Flight {
   RunMetrics metrics;
   EstimateErrorStats estimate;
+  long failsafe_activations = 0;  // of the three consumers
 };
 
 Flight fly(const std::string& file, const std::vector<std::string>& overrides = {}) {
   const Scenario s = load_scenario(kDir + "/" + file, overrides);
   ClosedLoopSimulation sim(s);
   sim.run();
-  return {sim.metrics(), sim.estimate_error()};
+  return {sim.metrics(), sim.estimate_error(),
+          sim.position_failsafe().activations() + sim.attitude_failsafe().activations() +
+              sim.mixer_failsafe().activations()};
 }
 
 class RealVehicle : public ::testing::TestWithParam<std::string> {};
@@ -42,6 +45,9 @@ TEST_P(RealVehicle, FliesSafelyWithTheCascadedLawOnTheEstimate) {
   EXPECT_EQ(f.metrics.safety_violations, 0);
   EXPECT_LE(f.metrics.max_rotor_speed_rad_s, 1213.0 + 1e-9);
   EXPECT_LT(f.metrics.final_position_error_m, 0.5);
+  // No failsafe fires on inputs that are in time: the chain to the mixer is up to 24 ms old, and
+  // the files' 50 ms mixer timeout covers it (the 20 ms default hovered on ~12 000 steps).
+  EXPECT_EQ(f.failsafe_activations, 0);
   double margin = 1e300;
   for (const auto& o : f.metrics.obstacles) margin = std::min(margin, o.min_margin_m);
   // The estimate against the truth at each sample's time: below 1 cm and 0.5 deg rms with
