@@ -30,7 +30,8 @@ target_link_libraries(blf_topology PUBLIC blf_msgs PRIVATE blf_warnings)
 # (docs/architecture.md). No DDS and no clocks: the distributed executors live in services/.
 add_library(blf_node node/inprocess_executor.cpp node/closed_loop.cpp nodes/plant_node.cpp
                      nodes/perception_node.cpp nodes/position_node.cpp nodes/attitude_node.cpp
-                     nodes/mixer_node.cpp nodes/state_estimator_node.cpp node/flight.cpp)
+                     nodes/mixer_node.cpp nodes/state_estimator_node.cpp node/flight.cpp
+                     node/input_check.cpp)
 target_link_libraries(blf_node PUBLIC blf_sim blf_topology blf_fault blf_msgs PRIVATE blf_warnings)
 
 # Scenario files -> typed configuration (reads files; kept apart from the math).

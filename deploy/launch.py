@@ -75,6 +75,10 @@ def parse_args(argv):
                    help="fault test, real time only: SIGKILL SERVICE AT seconds after all are "
                         "ready and start it again GAP seconds later (one of "
                         f"{', '.join(RESTARTABLE)})")
+    p.add_argument("--stop", action="append", default=[], metavar="SERVICE:AT:FOR",
+                   help="fault test, real time only: SIGSTOP SERVICE AT seconds after all are "
+                        "ready and SIGCONT it FOR seconds later (a hung process; the plant's "
+                        "actuator watchdog and the launcher's heartbeat check see it)")
     p.add_argument("--record", action="store_true",
                    help="also start the recorder: every topic into <out>/recording.mcap")
     p.add_argument("--recorder-opt", action="append", default=[], metavar="OPT",
@@ -82,6 +86,17 @@ def parse_args(argv):
                         "e.g. --recorder-opt=--compression=none --recorder-opt=--flush-ms=500")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     a = p.parse_args(argv)
+    # As the services' loader does (common/scenario/scenario.cpp): a regular file of at most
+    # 1 MiB, before this launcher reads it for the digest.
+    f = pathlib.Path(a.scenario)
+    if not f.exists():
+        p.error(f"{a.scenario}: cannot open scenario file: no such file")
+    if f.is_dir():
+        p.error(f"{a.scenario}: cannot open scenario file: it is a directory")
+    if not f.is_file():
+        p.error(f"{a.scenario}: cannot open scenario file: not a regular file")
+    if f.stat().st_size > 1 << 20:
+        p.error(f"{a.scenario}: cannot open scenario file: larger than 1 MiB, not a scenario")
     links = []
     for item in a.fault:
         link, sep, spec = item.partition(":")
@@ -128,6 +143,19 @@ def parse_args(argv):
             p.error(f"--restart {item}: SERVICE is one of {', '.join(RESTARTABLE)}, "
                     "AT and GAP are >= 0")
         a.restarts.append([svc, at, gap])
+    a.stops = []
+    for item in a.stop:
+        parts = item.split(":")
+        try:
+            svc, at, span = parts[0], float(parts[1]), float(parts[2])
+        except (IndexError, ValueError):
+            p.error(f"--stop {item}: expected SERVICE:AT:FOR (seconds)")
+        if svc not in RESTARTABLE or at < 0 or not 0 < span <= 60:
+            p.error(f"--stop {item}: SERVICE is one of {', '.join(RESTARTABLE)}, AT >= 0 and "
+                    "0 < FOR <= 60")
+        a.stops.append([svc, at, span, "running"])
+    if a.stops and a.mode != "realtime":
+        p.error("--stop needs --mode realtime (in lockstep a stopped service stops time)")
     if a.restarts and a.mode != "realtime":
         # In lockstep the plant waits for the commands of every step: a dead link stops
         # simulated time itself, so nothing would cover the gap.
@@ -136,6 +164,7 @@ def parse_args(argv):
 
 
 RESTARTABLE = [n for n in SERVICES if n != CLOCK]  # every service but the clock
+HEARTBEAT_SILENCE_S = 3.0  # ServiceStatus beats at 1 Hz: three missed beats
 
 
 def dds_environment():
@@ -178,6 +207,9 @@ class Launcher:
         # Only this flight's statuses count: another flight on the domain has another digest.
         self.digest = scenario_digest(args.scenario, args.set)
         self.status_lock = threading.Lock()
+        self.seen = {}  # service -> time.monotonic() of its latest ServiceStatus
+        self.silent = {}  # service -> when its heartbeat was reported missing
+        self.stalls = []  # heartbeat gaps, for metrics.json
         self.monitors = []
 
     def start_monitor(self):
@@ -213,6 +245,7 @@ class Launcher:
                   and st.get("scenario_digest") == self.digest):
                 with self.status_lock:
                     self.status[st["service"]] = st
+                    self.seen[st["service"]] = time.monotonic()
         started.set()
 
     def state_of(self, name):
@@ -237,8 +270,10 @@ class Launcher:
         exe = self.bin / CLOCK
         if not exe.exists():
             sys.exit(f"launch: {exe} not found; build first (deploy/build.sh) or pass --bin-dir")
+        # SIGTERMed with the launcher, as every child (no orphan while it validates).
         r = subprocess.run(self.common_args(CLOCK, expect=False) + ["--validate"], env=self.env,
-                           capture_output=True, text=True)
+                           capture_output=True, text=True, errors="replace",
+                           preexec_fn=die_with_parent)
         if r.returncode != 0:
             sys.stderr.write(r.stderr or r.stdout)
             sys.exit(2)
@@ -255,7 +290,8 @@ class Launcher:
                     if n["role"] != "tool" and n["name"] not in flight}
         named = ([s for s in self.a.only] if self.a.only_given else []) + \
             [v.partition("=")[0] for v in self.a.vendor_of] + \
-            [k for k, _ in self.a.kills] + [r[0] for r in self.a.restarts]
+            [k for k, _ in self.a.kills] + [r[0] for r in self.a.restarts] + \
+            [st[0] for st in self.a.stops]
         for s in named:
             if s in grounded:
                 sys.exit(f"launch: {s} does not fly in this scenario ({grounded[s]} is false)")
@@ -275,12 +311,14 @@ class Launcher:
         self.say("started " + ", ".join(f"{n} (pid {p.pid}, {self.a.vendors[n]})"
                                         for n, p in self.procs.items()))
 
-    def spawn(self, name, mode):
+    def spawn(self, name, mode, join=False):
+        """Starts a service; `join`: mid-flight (a restart), so it accepts input stamps from
+        any step of the run (docs/faults.md, Validated inputs)."""
         log = self.logs.get(name) or open(self.out / f"{name}.log", mode)
         self.logs[name] = log
         self.procs[name] = subprocess.Popen(
-            self.common_args(name), stdout=log, stderr=subprocess.STDOUT, env=self.env,
-            preexec_fn=die_with_parent)
+            self.common_args(name) + (["--join"] if join else []), stdout=log,
+            stderr=subprocess.STDOUT, env=self.env, preexec_fn=die_with_parent)
 
     def say(self, text):
         print(f"launch: {text}", flush=True)
@@ -357,10 +395,21 @@ class Launcher:
                     old.wait()
                     item[3] = "dead"
                 elif item[3] == "dead" and time.monotonic() - t0 >= at + gap:
-                    self.spawn(name, "a")
+                    self.spawn(name, "a", join=True)
                     self.say(f"restarted {name} (pid {self.procs[name].pid}, "
                              f"{self.a.vendors[name]})")
                     item[3] = "restarted"
+            for item in self.a.stops:  # [service, at, for, phase]
+                name, at, span = item[0], item[1], item[2]
+                if item[3] == "running" and time.monotonic() - t0 >= at:
+                    self.say(f"fault injection: SIGSTOP {name} (pid {self.procs[name].pid}) "
+                             f"for {span:g} s")
+                    self.procs[name].send_signal(signal.SIGSTOP)
+                    item[3] = "stopped"
+                elif item[3] == "stopped" and time.monotonic() - t0 >= at + span:
+                    self.procs[name].send_signal(signal.SIGCONT)
+                    self.say(f"fault injection: SIGCONT {name} (pid {self.procs[name].pid})")
+                    item[3] = "continued"
             restarting = {item[0] for item in restarts if item[3] == "dead"}
             plant = self.procs.get(CLOCK)
             if plant is not None and plant.poll() is not None:
@@ -380,6 +429,7 @@ class Launcher:
                     self.say(f"{name} (pid {p.pid}) died with code {rc}; stopping the run:\n"
                              f"{self.tail(name)}")
                     return 4
+            self.watch_heartbeats(restarting)
             if not self.a.quiet:
                 prog = self.progress()
                 if prog and prog != last_shown:
@@ -387,6 +437,25 @@ class Launcher:
                     last_shown = prog
             time.sleep(0.1 if self.a.quiet else 0.5)
         return 130
+
+    def watch_heartbeats(self, restarting):
+        """A service whose ServiceStatus heartbeat (1 Hz) stops while its process lives is
+        stopped or hung (SIGSTOP, a deadlock): reported once, and again when it comes back."""
+        now = time.monotonic()
+        with self.status_lock:
+            seen = dict(self.seen)
+        for name, p in self.procs.items():
+            if name in restarting or p.poll() is not None or name not in seen:
+                continue
+            quiet = now - seen[name]
+            if quiet > HEARTBEAT_SILENCE_S and name not in self.silent:
+                self.silent[name] = seen[name]
+                self.say(f"{name} (pid {p.pid}): no heartbeat for {quiet:.1f} s; "
+                         "stopped or hung")
+            elif quiet <= HEARTBEAT_SILENCE_S and name in self.silent:
+                gap = seen[name] - self.silent.pop(name)
+                self.stalls.append({"service": name, "silent_s": round(gap, 3)})
+                self.say(f"{name} (pid {p.pid}): heartbeat back after {gap:.1f} s")
 
     def finish_after_plant(self, rc):
         # The others end by themselves once they see the plant finished; give them a moment.
@@ -407,6 +476,10 @@ class Launcher:
         return 4 if bad else rc
 
     def stop_all(self):
+        for item in self.a.stops:  # a stopped process would not see SIGTERM
+            if item[3] == "stopped" and self.procs[item[0]].poll() is None:
+                self.procs[item[0]].send_signal(signal.SIGCONT)
+                item[3] = "continued"
         for p in self.procs.values():
             if p.poll() is None:
                 p.send_signal(signal.SIGTERM)
@@ -457,6 +530,10 @@ class Launcher:
         merged["services"] = {}
         merged["faults"] = {}
         merged["failsafe_activations"] = 0
+        merged["rejected_samples"] = {}  # per topic and reason, over every reader
+        merged["heartbeat_gaps"] = self.stalls + [  # still silent at the end: to the end
+            {"service": n, "silent_s": round(time.monotonic() - t, 3), "at_end": True}
+            for n, t in self.silent.items()]
         for name in self.a.services:
             f = self.out / f"{name}.json"
             if f.exists():
@@ -465,6 +542,10 @@ class Launcher:
                 for topic, counters in stats.get("faults", {}).items():
                     merged["faults"][f"{topic}>{name}"] = counters
                 merged["failsafe_activations"] += stats.get("failsafe", {}).get("activations", 0)
+                for topic, reasons in stats.get("rejected_samples", {}).items():
+                    into = merged["rejected_samples"].setdefault(topic, {})
+                    for reason, n in reasons.items():
+                        into[reason] = into.get(reason, 0) + n
                 if "safety_filter" in stats:  # docs/safety_filter.md: at the top, as in-process
                     merged["safety_filter"] = stats["safety_filter"]
         (self.out / "metrics.json").write_text(json.dumps(merged, indent=2) + "\n")

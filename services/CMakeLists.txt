@@ -42,6 +42,10 @@ add_executable(blf_status blf_status/main.cpp)
 target_link_libraries(blf_status PRIVATE blf_bus blf_topology blf_runtime blf_sim CLI11::CLI11
                                          nlohmann_json::nlohmann_json blf_warnings)
 
+# A hostile writer of bad samples on one topic, for the tests of validated inputs.
+add_executable(blf_rogue blf_rogue/main.cpp)
+target_link_libraries(blf_rogue PRIVATE blf_bus blf_runtime CLI11::CLI11 blf_warnings)
+
 # The declared parameters' tables for docs/scenario_schema.md (common/scenario/params.hpp).
 add_executable(blf_params blf_params/main.cpp)
 target_link_libraries(blf_params PRIVATE blf_scenario CLI11::CLI11 blf_warnings)

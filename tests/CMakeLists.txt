@@ -15,6 +15,7 @@ add_executable(unit_tests
   unit/fault/fault_model_test.cpp
   unit/mcap/mcap_test.cpp
   unit/node/topology_test.cpp unit/node/node_links_test.cpp unit/node/inprocess_executor_test.cpp
+  unit/node/input_check_test.cpp
   unit/nodes/nodes_test.cpp
   unit/runtime/rate_limit_test.cpp
   unit/services/service_test.cpp
@@ -141,6 +142,7 @@ set(BLF_PY_TESTS
   LauncherFailures.test_crash_mid_run_names_service_and_leaves_nothing
   LauncherFailures.test_missing_service_times_out_naming_it
   LauncherFailures.test_bad_scenario_is_a_clear_error
+  LauncherFailures.test_every_bad_file_and_bound_is_exit_2_before_anything_starts
   LauncherFailures.test_ctrl_c_stops_everything
   ServiceGuards.test_refuses_without_the_fast_dds_profile
   ServiceGuards.test_expect_must_be_the_scenarios_flight)
@@ -208,7 +210,15 @@ blf_python_tests(test_faults faults 300
   CrashRestart.test_position_control_gap_is_covered_by_level_hover
   CrashRestart.test_attitude_control_gap_is_covered_by_the_mixer_hover
   CrashRestart.test_mixer_gap_holds_the_last_rotor_command
-  CrashRestart.test_perception_gap_longer_than_the_track_limit_holds)
+  CrashRestart.test_state_estimator_gap_is_covered_by_the_mixer_hover
+  CrashRestart.test_perception_gap_longer_than_the_track_limit_holds
+  HungService.test_stopped_mixer_trips_the_actuator_watchdog_and_the_heartbeat_check)
+# Hostile writers on the domain (services/blf_rogue): refused and counted at the readers, the
+# lockstep flight bitwise unaffected, the real-time one safe (docs/faults.md, Validated inputs).
+blf_python_tests(test_inputs faults 300
+  RogueWriters.test_lockstep_flight_is_bitwise_unaffected
+  RogueWriters.test_an_impossible_goal_is_refused_and_the_flight_does_not_start
+  RogueWriters.test_realtime_flight_stays_safe)
 blf_python_tests(test_fault_matrix faults 300 FaultMatrix.test_small_grid
                  FaultMatrix.test_bad_input_is_a_clear_error)
 

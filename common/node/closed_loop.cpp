@@ -45,12 +45,14 @@ void add_fault_reports(nlohmann::json& j, const ClosedLoopSimulation& sim) {
   }
   j["failsafe"] = {{"position_control", failsafe_to_json(sim.position_failsafe())},
                    {"attitude_control", failsafe_to_json(sim.attitude_failsafe())},
-                   {"mixer", failsafe_to_json(sim.mixer_failsafe())}};
+                   {"mixer", failsafe_to_json(sim.mixer_failsafe())},
+                   {"plant_sim", failsafe_to_json(sim.plant_failsafe())}};
   long total = 0;
-  for (const auto* log :
-       {&sim.position_failsafe(), &sim.attitude_failsafe(), &sim.mixer_failsafe()})
+  for (const auto* log : {&sim.position_failsafe(), &sim.attitude_failsafe(), &sim.mixer_failsafe(),
+                          &sim.plant_failsafe()})
     total += log->activations();
   j["failsafe_activations"] = total;
+  j["rejected_samples"] = node::rejections_to_json(sim.rejected());
 }
 
 void add_estimator_report(nlohmann::json& j, const ClosedLoopSimulation& sim) {

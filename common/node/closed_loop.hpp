@@ -29,10 +29,12 @@ class ClosedLoopSimulation {
   const RunMetrics& metrics() const { return plant_.metrics(); }
   // Injected faults per faulty link, and the failsafe history of each consumer.
   std::vector<LinkReport> fault_report() const { return executor_.fault_report(); }
+  node::RejectionCounts rejected() const { return executor_.rejected(); }
   const FailsafeLog& position_failsafe() const { return position_.stage().failsafe(); }
   const PositionStage& position_stage() const { return position_.stage(); }
   const FailsafeLog& attitude_failsafe() const { return attitude_.stage().failsafe(); }
   const FailsafeLog& mixer_failsafe() const { return mixer_.stage().failsafe(); }
+  const FailsafeLog& plant_failsafe() const { return plant_.failsafe(); }  // failsafe.plant
   // With estimator.enabled: the estimate against the truth at each estimate's sample time.
   EstimateErrorStats estimate_error() const { return estimate_error_.result(); }
 

@@ -55,11 +55,13 @@ InProcessExecutor::InProcessExecutor(const Scenario& s, std::vector<Node*> nodes
   if (clock_ == nullptr) throw std::invalid_argument("no clock node");
 }
 
-void InProcessExecutor::route(const Outbox& out, std::int64_t sent_ns, bool mission) {
+void InProcessExecutor::route(const Outbox& out, std::int64_t sent_ns, bool mission,
+                              std::uint64_t step) {
   out.for_each([&](const auto& m) {
     using T = std::decay_t<decltype(m)>;
     const auto topic = static_cast<std::size_t>(bus::TopicOf<T>::id);
     for (NodeLinks* n : (mission ? mission_readers_ : readers_)[topic]) {
+      if (n->accept(m, static_cast<long long>(step)) != Rejection::kNone) continue;  // counted
       if (mission) {
         n->give_mission(m);
       } else if constexpr (requires { m.stamp.sim_step; }) {
@@ -75,7 +77,7 @@ void InProcessExecutor::run() {
   const StepContext start{0, 0.0, false, 0, 0};
   for (auto& n : nodes_) {
     n->node().mission(start, n->outbox());
-    route(n->outbox(), 0, true);
+    route(n->outbox(), 0, true, 0);
     n->outbox().clear();
   }
   for (std::uint64_t k = 0; k <= steps; ++k) {
@@ -83,18 +85,18 @@ void InProcessExecutor::run() {
     const std::int64_t ns = fault::to_ns(t);
     const StepContext ctx{k, t, false, ns, 0};
     clock_->node().emit(ctx, clock_->outbox());
-    if (k < steps) route(clock_->outbox(), ns, false);  // at the last step no consumer runs
+    if (k < steps) route(clock_->outbox(), ns, false, k);  // at the last step no consumer runs
     clock_->outbox().clear();
     if (k < steps) {
       for (auto& n : nodes_) {
         if (n.get() == clock_ || k % static_cast<std::uint64_t>(n->spec().divisor) != 0) continue;
         n->run(ctx, ns);
-        route(n->outbox(), ns, false);
+        route(n->outbox(), ns, false, k);
         n->outbox().clear();
       }
     }
     if (!clock_->run(ctx, ns)) break;
-    route(clock_->outbox(), ns, false);
+    route(clock_->outbox(), ns, false, k);
     clock_->outbox().clear();
   }
 }
@@ -109,6 +111,12 @@ std::vector<LinkReport> InProcessExecutor::fault_report() const {
     }
   }
   return out;
+}
+
+RejectionCounts InProcessExecutor::rejected() const {
+  RejectionCounts all;
+  for (const auto& n : nodes_) all.merge(n->rejected());
+  return all;
 }
 
 }  // namespace blf::node

@@ -30,9 +30,11 @@ class InProcessExecutor {
   void run();
   // Injected faults per faulty link.
   std::vector<LinkReport> fault_report() const;
+  // Samples refused at the readers (node/input_check.hpp), over every node.
+  RejectionCounts rejected() const;
 
  private:
-  void route(const Outbox& out, std::int64_t sent_ns, bool mission);
+  void route(const Outbox& out, std::int64_t sent_ns, bool mission, std::uint64_t step);
 
   const Scenario& s_;
   std::vector<std::unique_ptr<NodeLinks>> nodes_;  // manifest order

@@ -4,6 +4,7 @@
 // Lockstep: a sample is sent at the simulated time of its step, with the step as its sequence
 // number. Real time: it is sent when it arrives, with its writer's sequence number, and
 // delivered on the wall clock. Outage windows are in simulated time in both modes.
+#include <algorithm>
 #include <array>
 #include <map>
 #include <memory>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "fault/faulty_input.hpp"
+#include "node/input_check.hpp"
 #include "node/node.hpp"
 
 namespace blf::node {
@@ -87,7 +89,10 @@ inline std::map<std::uint32_t, std::uint32_t> obstacle_index(const Scenario& s) 
 class NodeLinks {
  public:
   NodeLinks(Node& node, const Scenario& s)
-      : node_(node), plant_hz_(s.rates.plant_hz), index_(obstacle_index(s)) {
+      : node_(node),
+        plant_hz_(s.rates.plant_hz),
+        index_(obstacle_index(s)),
+        limits_(input_limits(s)) {
     for (const InputSpec& in : node.spec().inputs) {
       if (in.mission) continue;
       bus::with_topic_type(in.topic, [&](const auto* type) {
@@ -95,6 +100,8 @@ class NodeLinks {
         if constexpr (requires(const T& m) { m.stamp.sim_step; }) {
           slot(in.topic) = links_.size();
           links_.push_back(std::make_unique<TypedInputLink<T>>(in, s, node.spec().name));
+          last_step_.emplace_back(
+              in.per_obstacle ? std::max<std::size_t>(s.obstacles.size(), 1) : 1, -1);
         } else {
           throw std::invalid_argument(node.spec().name + ": input " + bus::topic_name(in.topic) +
                                       " has no stamp");
@@ -115,6 +122,28 @@ class NodeLinks {
       return 0;
     }
   }
+  // Checks a sample before it may enter (node/input_check.hpp): its content, and its stamp
+  // against the newest accepted of the same instance and the step this reader has reached, or
+  // `known_step` if that is later (lockstep: the step being assembled, known before the node
+  // first runs). A rejected sample is counted, and must be dropped. Call it before push() or
+  // give_mission().
+  template <class T>
+  Rejection accept(const T& m, long long known_step = -1) {
+    Rejection r = Rejection::kNone;
+    if constexpr (requires { check_content(m, limits_); }) r = check_content(m, limits_);
+    if constexpr (requires { m.stamp.sim_step; }) {
+      const long key = instance(m);
+      const std::size_t i = slot(bus::TopicOf<T>::id);
+      if (r == Rejection::kNone && key >= 0 && i != kNone) {
+        long long& last = last_step_[i][static_cast<std::size_t>(key)];
+        r = check_stamp(m.stamp, last, std::max(reader_step_, known_step), limits_);
+        if (r == Rejection::kNone) last = static_cast<long long>(m.stamp.sim_step);
+      }
+    }
+    if (r != Rejection::kNone) rejected_.add(static_cast<std::size_t>(bus::TopicOf<T>::id), r);
+    return r;
+  }
+  const RejectionCounts& rejected() const { return rejected_; }
   // A sample of an input, into its link; one of an unknown obstacle is ignored.
   template <class T>
   void push(const T& m, std::int64_t sent_ns, bool lockstep) {
@@ -140,6 +169,7 @@ class NodeLinks {
   // Runs the node on the inbox, then empties it. Returns step()'s value; the outputs are in
   // outbox() until the caller clears it.
   bool step(const StepContext& ctx) {
+    reader_step_ = std::max(reader_step_, static_cast<long long>(ctx.step));
     const bool more = node_.step(ctx, inbox_, outbox_);
     inbox_.clear();
     return more;
@@ -164,7 +194,11 @@ class NodeLinks {
   Node& node_;
   double plant_hz_;
   std::map<std::uint32_t, std::uint32_t> index_;
+  InputLimits limits_;
   std::vector<std::unique_ptr<InputLink>> links_;
+  std::vector<std::vector<long long>> last_step_;  // per link, per instance; -1: none yet
+  long long reader_step_ = -1;                     // the newest step this node ran; -1: none
+  RejectionCounts rejected_;
   std::array<std::size_t, bus::kTopicCount> slots_ = filled();
   Inbox inbox_;
   Outbox outbox_;

@@ -1,9 +1,11 @@
 #include "nodes/plant_node.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 #include "node/msg_convert.hpp"
+#include "sim/report.hpp"
 
 namespace blf::nodes {
 
@@ -22,7 +24,13 @@ void PlantNode::configure(const Scenario& s) {
       0.0,
       {{bus::TopicId::kRotorCommand, div_.attitude, false, false}},
       {bus::TopicId::kVehicleState, bus::TopicId::kObstacleTruth, bus::TopicId::kNavigationGoal},
-      {"vehicle", "initial_state", "disturbance", "goal", "obstacles", "fixes", "rates", "output"}};
+      {"vehicle", "initial_state", "disturbance", "goal", "obstacles", "fixes", "rates", "output",
+       "failsafe.plant"}};
+  command_timeout_steps_ =
+      static_cast<long long>(s.failsafe.plant_command_timeout_periods) * div_.attitude;
+  last_command_step_ = -1;
+  max_gap_steps_ = 0;
+  failsafe_ = {};
   sensing_ = s.estimator.enabled;
   if (sensing_) {
     spec_.outputs.push_back(bus::TopicId::kSensorReadings);
@@ -84,10 +92,25 @@ void PlantNode::emit(const node::StepContext& ctx, node::Outbox& out) {
 }
 
 bool PlantNode::step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox&) {
+  const auto k = static_cast<long long>(ctx.step);
   for (const msg::RotorCommand& c : in.get<msg::RotorCommand>()) {
     plant_->apply(node::vec4(c.rotor_speed_rad_s));
+    last_command_step_ = k;
   }
   const double t = ctx.t_s;
+  // The actuator watchdog, as an ESC's: no new command for the timeout, and the rotors stop
+  // (or the last command is held and reported). Not before the first command.
+  if (last_command_step_ >= 0 && (ctx.realtime || s_->failsafe.plant_in_lockstep)) {
+    const long long gap = k - last_command_step_;
+    max_gap_steps_ = std::max(max_gap_steps_, gap);
+    FailsafeState want = FailsafeState::kNone;
+    if (gap > command_timeout_steps_) {
+      want =
+          s_->failsafe.plant_motors_off ? FailsafeState::kMotorsOff : FailsafeState::kCommandHold;
+      if (s_->failsafe.plant_motors_off) plant_->apply(Vec4::Zero());
+    }
+    failsafe_.set(t, want);
+  }
   const QuadState& x = plant_->state();
   const bool ok =
       metrics_->observe(t, x, plant_->rotor_speed(), obstacle_truth_for_metrics(*s_, truth_, t));
@@ -103,6 +126,11 @@ bool PlantNode::step(const node::StepContext& ctx, const node::Inbox& in, node::
   if (!ok || static_cast<long long>(ctx.step) == steps_) return false;
   plant_->step(t, 1.0 / s_->rates.plant_hz);
   return true;
+}
+
+nlohmann::json PlantNode::report() const {
+  return {{"failsafe", failsafe_to_json(failsafe_)},
+          {"command_gap_max_s", static_cast<double>(max_gap_steps_) / s_->rates.plant_hz}};
 }
 
 }  // namespace blf::nodes

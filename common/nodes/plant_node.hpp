@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "node/node.hpp"
+#include "sim/failsafe.hpp"
 #include "sim/step_record.hpp"
 
 namespace blf::nodes {
@@ -24,6 +25,10 @@ class PlantNode : public node::Node {
   void mission(const node::StepContext& ctx, node::Outbox& out) override;
   void emit(const node::StepContext& ctx, node::Outbox& out) override;
   bool step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox& out) override;
+  FailsafeState failsafe_state() const override { return failsafe_.state(); }
+  // The actuator watchdog's failsafe log and the longest gap between commands.
+  nlohmann::json report() const override;
+  const FailsafeLog& failsafe() const { return failsafe_; }
   const RunMetrics& metrics() const { return metrics_->result(); }
   const PlantStage& stage() const { return *plant_; }
   // Plant steps of the run: the clock runs k = 0 .. steps().
@@ -42,6 +47,12 @@ class PlantNode : public node::Node {
   bool sensing_ = false;               // SensorReadings for the state estimator
   long long fix_divisor_ = 1;
   std::uint64_t truth_seq_ = 0;
+  // The actuator watchdog (failsafe.plant): steps since the last delivered RotorCommand.
+  bool watchdog_ = false;
+  long long command_timeout_steps_ = 0;
+  long long last_command_step_ = -1;  // -1: none yet (no watch before the first)
+  long long max_gap_steps_ = 0;
+  FailsafeLog failsafe_;
 };
 
 }  // namespace blf::nodes

@@ -39,6 +39,10 @@ bool StateEstimatorNode::step(const node::StepContext& ctx, const node::Inbox& i
     est_->update(node::to_sample(r), dt);
     if (est_->initialized()) estimate_step_ = static_cast<long long>(r.stamp.sim_step);
   }
+  // Real time: nothing before the first fix has initialised the filter, so that an estimator
+  // restarted mid-flight never publishes the scenario's start as the present; the controllers,
+  // which run on each estimate, pause meanwhile and the mixer's failsafe covers the gap.
+  if (ctx.realtime && !est_->initialized()) return true;
   // One estimate per step, as every node publishes (the lockstep contract), also when the link
   // delivered nothing new: the held estimate, stamped with the time of its newest sample.
   msg::StateEstimate e{};

@@ -96,7 +96,7 @@ fault::FaultConfig read_faults(const Value& v) {
 }
 
 FailsafeConfig read_failsafe(const Value& v) {
-  const Map m = v.map({"attitude", "mixer", "position"});
+  const Map m = v.map({"attitude", "mixer", "plant", "position"});
   FailsafeConfig f;
   if (auto a = m.find("attitude")) {
     const Map am = read_declared(*a, failsafe_attitude_params(), f);
@@ -107,6 +107,7 @@ FailsafeConfig read_failsafe(const Value& v) {
     }
   }
   if (auto x = m.find("mixer")) read_declared(*x, failsafe_mixer_params(), f);
+  if (auto x = m.find("plant")) read_declared(*x, failsafe_plant_params(), f);
   if (auto p = m.find("position")) read_declared(*p, failsafe_position_params(), f);
   return f;
 }

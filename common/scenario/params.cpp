@@ -120,11 +120,12 @@ const std::vector<SectionRows>& registry() {
         entry(cascaded_attitude_params()),
     };
     for (const ParamSet<FixesConfig>* f : fix_params()) out.push_back(entry(*f));
-    for (SectionRows e : {entry(chance_params()), entry(perception_params()),
-                          entry(sensor_params()), entry(estimator_params()), entry(fault_params()),
-                          entry(link_fault_params()), entry(burst_loss_params()),
-                          entry(failsafe_attitude_params()), entry(failsafe_mixer_params()),
-                          entry(failsafe_position_params()), entry(output_params())}) {
+    for (SectionRows e :
+         {entry(chance_params()), entry(perception_params()), entry(sensor_params()),
+          entry(estimator_params()), entry(fault_params()), entry(link_fault_params()),
+          entry(burst_loss_params()), entry(failsafe_attitude_params()),
+          entry(failsafe_mixer_params()), entry(failsafe_plant_params()),
+          entry(failsafe_position_params()), entry(output_params())}) {
       out.push_back(std::move(e));
     }
     return out;

@@ -94,6 +94,7 @@ const ParamSet<fault::LinkFaultSpec>& link_fault_params();
 const ParamSet<fault::BurstLossSpec>& burst_loss_params();
 const ParamSet<FailsafeConfig>& failsafe_attitude_params();
 const ParamSet<FailsafeConfig>& failsafe_mixer_params();
+const ParamSet<FailsafeConfig>& failsafe_plant_params();
 const ParamSet<FailsafeConfig>& failsafe_position_params();
 const ParamSet<OutputConfig>& output_params();
 

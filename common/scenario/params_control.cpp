@@ -17,7 +17,8 @@ const ParamSet<LoopRates>& rate_params() {
       "rates",
       "LoopRates",
       {
-          {"plant_hz", &C::plant_hz, "Hz", gt(0), "", "plant integration step and VehicleState"},
+          {"plant_hz", &C::plant_hz, "Hz", interval(0, true, kMaxPlantHz, false), "",
+           "plant integration step and VehicleState"},
           {"attitude_hz", &C::attitude_hz, "Hz", gt(0), "", "AMFC loop; divides plant_hz"},
           {"position_hz", &C::position_hz, "Hz", gt(0), "", "BLF loop; divides plant_hz"},
           {"perception_hz", &C::perception_hz, "Hz", gt(0), "",
@@ -122,6 +123,36 @@ const ParamSet<FailsafeConfig>& failsafe_mixer_params() {
                                    {"motors_off_after_s", &C::mixer_motors_off_after_s, "s", ge(0),
                                     "", "at this age, stop the rotors (0: never)"},
                                }};
+  return set;
+}
+
+const ParamSet<FailsafeConfig>& failsafe_plant_params() {
+  using C = FailsafeConfig;
+  static const ParamSet<C> set{
+      "failsafe.plant",
+      "FailsafeConfig",
+      {
+          {"command_timeout_periods", &C::plant_command_timeout_periods, "",
+           interval(1, false, 100000, false), "",
+           "no new RotorCommand for more command periods than this: the action below"},
+          {"in_lockstep",
+           &C::plant_in_lockstep,
+           "",
+           {},
+           "",
+           "also in lockstep (off: a lockstep gap holds the last command, as the paper's runs)"},
+          {"action",
+           CustomField<C>{"`motors_off` \\| `hold`",
+                          [](const Value& v, C& f) {
+                            f.plant_motors_off = v.choice({"motors_off", "hold"}) == "motors_off";
+                          },
+                          [](const C&) { return std::string("`motors_off`"); }},
+           "",
+           {},
+           "",
+           "`motors_off`: the rotors stop, as an ESC does without a signal; `hold`: the last "
+           "command stays (reported only)"},
+      }};
   return set;
 }
 

@@ -131,8 +131,29 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
         origin, "vehicle.rotors.min_speed_rad_s",
         "must be < max_speed_rad_s (" + format_number(s.vehicle.rotors.max_speed_rad_s) + ")");
   }
+  // The messages' fixed arrays bound the counts (idl/blf_msgs.idl): check them here, not when a
+  // service starts.
+  if (s.goal.waypoints_m.size() > kMaxWaypoints) {
+    throw ScenarioError(origin, "goal.waypoints_m",
+                        std::to_string(s.goal.waypoints_m.size()) + " waypoints; at most " +
+                            std::to_string(kMaxWaypoints) + " (NavigationGoal.waypoints_m)");
+  }
+  const std::vector<Value> obstacle_items = root.at("obstacles").list();
+  if (obstacle_items.size() > kMaxObstacles) {
+    throw ScenarioError(origin, "obstacles",
+                        std::to_string(obstacle_items.size()) + " obstacles; at most " +
+                            std::to_string(kMaxObstacles) +
+                            " (ControllerDiagnostics.distance_ratio)");
+  }
+  const double steps = s.duration_s * s.rates.plant_hz;
+  if (!(steps <= kMaxSteps)) {
+    throw ScenarioError(origin, "duration_s",
+                        format_number(s.duration_s) + " s at rates.plant_hz " +
+                            format_number(s.rates.plant_hz) + " is " + format_number(steps) +
+                            " plant steps; at most " + format_number(kMaxSteps));
+  }
   std::map<int, std::string> ids;  // id -> path of its first use
-  for (const Value& item : root.at("obstacles").list()) {
+  for (const Value& item : obstacle_items) {
     s.obstacles.push_back(read_obstacle(item, defaults));
     const auto [it, inserted] = ids.emplace(s.obstacles.back().id, item.path());
     if (!inserted) {
@@ -226,8 +247,18 @@ Scenario load_scenario(const std::filesystem::path& file,
                        const std::vector<std::string>& overrides) {
   const std::string origin = file.string();
   std::error_code ec;
-  if (std::filesystem::is_directory(file, ec)) {
+  const std::filesystem::file_status st = std::filesystem::status(file, ec);
+  if (std::filesystem::is_directory(st)) {
     throw ScenarioError(origin, "", "cannot open scenario file: it is a directory");
+  }
+  // Not a FIFO (a read would wait for a writer), a device (/dev/zero never ends) or a socket.
+  if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st)) {
+    throw ScenarioError(origin, "", "cannot open scenario file: not a regular file");
+  }
+  if (std::filesystem::exists(st) && std::filesystem::file_size(file, ec) > kMaxFileBytes) {
+    throw ScenarioError(origin, "",
+                        "cannot open scenario file: larger than " +
+                            std::to_string(kMaxFileBytes >> 20) + " MiB, not a scenario");
   }
   errno = 0;
   std::ifstream in(file, std::ios::binary);

@@ -29,6 +29,13 @@ class ScenarioError : public std::runtime_error {
   std::string key_;
 };
 
+// Bounds every scenario is checked against (docs/scenario_schema.md).
+inline constexpr std::size_t kMaxObstacles = 32;  // ControllerDiagnostics' arrays (IDL)
+inline constexpr std::size_t kMaxWaypoints = 16;  // NavigationGoal.waypoints_m (IDL)
+inline constexpr double kMaxSteps = 1e9;          // duration_s * rates.plant_hz
+inline constexpr double kMaxPlantHz = 1e5;        // rates.plant_hz
+inline constexpr std::uintmax_t kMaxFileBytes = std::uintmax_t{1} << 20;  // a scenario file
+
 struct LoopRates {
   double plant_hz = 1000.0;     // plant integration step and VehicleState rate
   double attitude_hz = 1000.0;  // AMFC loop
@@ -101,6 +108,12 @@ struct FailsafeConfig {
   // mixer, on a stale ThrustTorque: hover thrust, zero torque; optionally motors off later.
   double mixer_input_timeout_s = 0.02;    // 20 attitude periods
   double mixer_motors_off_after_s = 0.0;  // 0 = never (Crazyflie: 2 s)
+  // plant_sim, on no new RotorCommand for this many command periods (the actuator watchdog an
+  // ESC has): `plant_action`. Real time only unless plant_in_lockstep (the paper's lockstep
+  // holds the last command through an injected gap, as before).
+  int plant_command_timeout_periods = 3;
+  bool plant_in_lockstep = false;
+  bool plant_motors_off = true;  // false: hold the last command (and report it)
   // position_control, on stale tracks: predict with the last velocity and grow the covariance
   // (CV process noise); older than this, the track is a worst-case obstacle and the vehicle holds.
   double track_hold_after_s = 0.5;

@@ -9,11 +9,12 @@ namespace blf {
 
 enum class FailsafeState : std::uint8_t {
   kNone = 0,
-  kLevelHover = 1,  // attitude_control: stale setpoint, level at hover thrust
-  kDescend = 2,     // attitude_control: still stale, descend at a bounded rate
-  kMixerHover = 3,  // mixer: stale thrust/torque, hover thrust and zero torque
-  kMotorsOff = 4,   // mixer: still stale, rotors stopped (when configured)
-  kTrackHold = 5,   // position_control: a track older than its limit, hold position
+  kLevelHover = 1,   // attitude_control: stale setpoint, level at hover thrust
+  kDescend = 2,      // attitude_control: still stale, descend at a bounded rate
+  kMixerHover = 3,   // mixer: stale thrust/torque, hover thrust and zero torque
+  kMotorsOff = 4,    // mixer: still stale, rotors stopped (when configured); plant_sim: no command
+  kTrackHold = 5,    // position_control: a track older than its limit, hold position
+  kCommandHold = 6,  // plant_sim: no command, the last one held (failsafe.plant.action: hold)
 };
 const char* failsafe_name(FailsafeState s);
 

@@ -66,6 +66,8 @@ const char* failsafe_name(FailsafeState s) {
       return "motors_off";
     case FailsafeState::kTrackHold:
       return "track_hold";
+    case FailsafeState::kCommandHold:
+      return "command_hold";
   }
   return "unknown";
 }

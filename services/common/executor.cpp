@@ -51,6 +51,14 @@ bool Executor::stopping() {
 
 void Executor::publish(const node::StepContext& ctx) {
   ports_.write(links_.outbox());
+  if (const long n = links_.rejected().total(); n > rejections_logged_) {
+    if (long held = 0; rejection_log_.allow(runtime::monotonic_ns(), held)) {
+      spdlog::warn("refused {} input sample(s) at t = {:.3f} s (total {}): {}",
+                   n - rejections_logged_, ctx.t_s, n,
+                   node::rejections_to_json(links_.rejected()).dump());
+      rejections_logged_ = n;
+    }
+  }
   s_.update_failsafe(node_.failsafe_state(), ctx.t_s);
   s_.heartbeat(ctx.step);
   if (is_clock() && runtime::monotonic_ns() - last_progress_ns_ > 1'000'000'000) {
@@ -130,8 +138,14 @@ void Executor::start() {
   s_.wait_for([&] { return unmatched().empty(); }, "every reader and writer to match", unmatched);
   for (const auto& in : ports_.inputs) {
     if (!in->spec().mission) continue;
+    // Refused samples (a second writer's) do not count; the detail says how many came.
     s_.wait_for([&] { return in->take_one(links_, 0, true, 0); },
-                std::string("the ") + bus::topic_name(in->spec().topic));
+                std::string("the ") + bus::topic_name(in->spec().topic),
+                [&] {
+                  const nlohmann::json r = node::rejections_to_json(links_.rejected());
+                  return r.empty() ? std::string("none came")
+                                   : "every one came was refused: " + r.dump();
+                });
   }
   s_.mark_ready();
   if (is_clock()) s_.set_state(ServiceState::kRunning);
@@ -140,6 +154,7 @@ void Executor::start() {
 nlohmann::json Executor::stats() const {
   nlohmann::json j = node_.report();
   j["loop"] = loop_.to_json();
+  j["rejected_samples"] = node::rejections_to_json(links_.rejected());
   for (auto& [k, v] : extra_.items()) j[k] = v;
   for (const auto& l : links_.links()) {
     if (l->channel() != nullptr) {

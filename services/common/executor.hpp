@@ -13,6 +13,7 @@
 #include "common/service.hpp"
 #include "node/node.hpp"
 #include "runtime/loop_stats.hpp"
+#include "runtime/rate_limit.hpp"
 
 namespace blf::svc {
 
@@ -45,6 +46,8 @@ class Executor {
   runtime::LoopStats loop_;
   nlohmann::json extra_ = nlohmann::json::object();  // executor-specific statistics
   std::int64_t last_progress_ns_ = 0;
+  long rejections_logged_ = 0;  // refused samples already in a warning
+  runtime::RateLimit rejection_log_;
 };
 
 std::unique_ptr<Executor> make_lockstep_executor(Service& s, node::Node& n);

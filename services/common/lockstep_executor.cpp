@@ -67,6 +67,7 @@ class LockstepExecutor : public Executor {
                              std::to_string(k) + " within " + std::to_string(s_.input_timeout_s()) +
                              " s");
         }
+        s_.keep_alive();  // waiting for its input (the launcher watches the beats)
         in->wait(std::chrono::milliseconds(20));
       }
     }

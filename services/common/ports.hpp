@@ -20,15 +20,21 @@ class InputPort {
   virtual int matched_writers() const = 0;
   virtual bool wait(std::chrono::nanoseconds timeout) = 0;
   // Takes one sample into `links` (a mission sample: into its first step). False if none.
+  // A sample the links refuse (node/input_check.hpp) is taken and dropped: true, with
+  // last_accepted() false (a refused mission sample: false, the caller waits on).
   // Lockstep: a sample of a single-instance input newer than `step` means one was lost: throws.
+  // `step`: lockstep, the step being assembled; real time, the latest step the run can be at
+  // (-1: unknown), which bounds the stamps accepted.
   virtual bool take_one(node::NodeLinks& links, std::int64_t now_ns, bool lockstep,
-                        std::uint64_t step) = 0;
+                        long long step) = 0;
   // Takes every available sample; returns how many.
-  int take_all(node::NodeLinks& links, std::int64_t now_ns, bool lockstep, std::uint64_t step) {
+  int take_all(node::NodeLinks& links, std::int64_t now_ns, bool lockstep, long long step) {
     int n = 0;
     while (take_one(links, now_ns, lockstep, step)) ++n;
     return n;
   }
+  // Whether the sample take_one() took last went into the links.
+  bool last_accepted() const { return last_accepted_; }
   // Every instance's newest received sample is the one of `step`.
   bool has_step(std::uint64_t step) const {
     for (long long s : newest_step_) {
@@ -54,6 +60,7 @@ class InputPort {
     received_ = true;
   }
   void received_mission() { received_ = true; }
+  bool last_accepted_ = false;
 
  private:
   node::InputSpec spec_;
@@ -70,22 +77,32 @@ class TypedInputPort : public InputPort {
   int matched_writers() const override { return r_->matched_writers(); }
   bool wait(std::chrono::nanoseconds timeout) override { return r_->wait(timeout); }
   bool take_one(node::NodeLinks& links, std::int64_t now_ns, bool lockstep,
-                std::uint64_t step) override {
+                long long step) override {
     T m;
     if (!r_->take(m)) return false;
+    last_accepted_ = false;
     if constexpr (requires { m.stamp.sim_step; }) {
       const long instance = links.instance(m);
       if (instance < 0) return true;  // an obstacle this scenario does not have
-      if (lockstep && !spec().per_obstacle && m.stamp.sim_step > step) {
+      // `step`: the step being assembled (lockstep), or the latest the run can be at (real
+      // time; -1: unknown, node/input_check.hpp).
+      if (links.accept(m, static_cast<long long>(step)) != node::Rejection::kNone) {
+        return true;  // dropped and counted
+      }
+      if (lockstep && !spec().per_obstacle && static_cast<long long>(m.stamp.sim_step) > step) {
         throw ServiceError(std::string(bus::TopicOf<T>::name) + ": expected step " +
                            std::to_string(step) + ", got " + std::to_string(m.stamp.sim_step) +
                            " (sample lost)");
       }
       received(instance, m.stamp);
       links.push(m, now_ns, lockstep);
+      last_accepted_ = true;
     } else {
+      // Refused (counted): not the mission; the caller waits on for the writer's own.
+      if (links.accept(m) != node::Rejection::kNone) return false;
       links.give_mission(m);
       received_mission();
+      last_accepted_ = true;
     }
     return true;
   }

@@ -6,6 +6,8 @@
 //    been received; its time is its clock input's newest, advanced by the wall time since.
 //  - on input: runs on each sample of its first input whose step % divisor == 0, with the
 //    latest of the others held; a watchdog runs it when that input stops.
+#include <algorithm>
+
 #include "common/executor.hpp"
 
 namespace blf::svc {
@@ -31,6 +33,15 @@ class RealTimeExecutor : public Executor {
 
  private:
   std::int64_t period_ns() const { return static_cast<std::int64_t>(1e9 / spec().rate_hz); }
+
+  // The latest plant step the run can be at, which bounds the input stamps accepted: simulated
+  // time runs with the wall clock from the flight's start, after this service's own start; one
+  // started mid-flight (--join, a restart) cannot tell (-1).
+  long long bound_step() const {
+    if (s_.joining()) return -1;
+    const double up_s = static_cast<double>(runtime::monotonic_ns() - s_.started_ns()) * 1e-9;
+    return static_cast<long long>(up_s * s_.scenario().rates.plant_hz);
+  }
 
   // Input ages: from the newest delivered sample's origin to now.
   void add_ages(std::int64_t now) {
@@ -63,6 +74,7 @@ class RealTimeExecutor : public Executor {
           for (auto& in : ports_.inputs) {
             if (!in->wait(std::chrono::nanoseconds(deadline - now))) continue;
             while (in->take_one(links_, runtime::monotonic_ns(), false, k)) {
+              if (!in->last_accepted()) continue;  // refused: counted by the links
               chain.add(runtime::monotonic_ns() - in->newest().state_wall_time_ns);
               current = in->newest().sim_step == k;
             }
@@ -94,7 +106,7 @@ class RealTimeExecutor : public Executor {
       bool ready = true;
       for (auto& in : ports_.inputs) {
         if (in->spec().mission) continue;
-        in->take_all(links_, now, false, 0);
+        in->take_all(links_, now, false, bound_step());
         ready = ready && in->received_all();
       }
       links_.deliver(now);
@@ -130,28 +142,34 @@ class RealTimeExecutor : public Executor {
         spec().watchdog_s > 0.0
             ? std::chrono::nanoseconds(static_cast<std::int64_t>(spec().watchdog_s * 1e9))
             : std::chrono::nanoseconds(50'000'000);
-    std::int64_t last_run = 0, last_input = 0;
+    std::int64_t last_run = 0, last_input = 0, last_watchdog = 0;
     while (!stopping()) {
-      if (!trigger->wait(wait)) {
-        // The input stopped. Keep running (the failsafe) from the last one's time advanced by
-        // the wall clock, at the watchdog's rate.
-        if (spec().watchdog_s > 0.0 && last_input > 0 && !stopping()) {
-          const std::int64_t now = runtime::monotonic_ns();
-          const msg::Provenance& p = trigger->newest();
-          const double t = node::plant_step_time(p.sim_step, plant_hz) +
-                           static_cast<double>(now - last_input) * 1e-9;
-          const node::StepContext ctx = context(p.sim_step, t);
-          links_.run(ctx, now);
-          publish(ctx);
-        }
+      const bool got = trigger->wait(wait);
+      // The input stopped, or only refused samples came (a flood of them must not hold the
+      // watchdog off). Keep running (the failsafe) from the last accepted one's time advanced
+      // by the wall clock, at the watchdog's rate.
+      if (const std::int64_t quiet_since = runtime::monotonic_ns();
+          spec().watchdog_s > 0.0 && last_input > 0 && !stopping() &&
+          quiet_since - std::max(last_input, last_watchdog) >= wait.count()) {
+        const msg::Provenance& p = trigger->newest();
+        const double t = node::plant_step_time(p.sim_step, plant_hz) +
+                         static_cast<double>(quiet_since - last_input) * 1e-9;
+        const node::StepContext ctx = context(p.sim_step, t);
+        links_.run(ctx, quiet_since);
+        publish(ctx);
+        last_watchdog = quiet_since;
+      }
+      if (!got) {
+        s_.keep_alive();  // waiting for its input (the launcher watches the beats)
         continue;
       }
       for (auto& in : ports_.inputs) {  // the held inputs first
         if (in.get() != trigger && !in->spec().mission) {
-          in->take_all(links_, runtime::monotonic_ns(), false, 0);
+          in->take_all(links_, runtime::monotonic_ns(), false, bound_step());
         }
       }
-      while (trigger->take_one(links_, runtime::monotonic_ns(), false, 0)) {
+      while (trigger->take_one(links_, runtime::monotonic_ns(), false, bound_step())) {
+        if (!trigger->last_accepted()) continue;  // refused: it triggers nothing
         last_input = runtime::monotonic_ns();
         const msg::Provenance p = trigger->newest();
         if (p.sim_step % div != 0) continue;

@@ -80,6 +80,8 @@ Service::Service(const std::string& node_name, int argc, char** argv,
   app.add_option("--input-timeout", input_timeout_s_, "Lockstep: max wait for an input [s]")
       ->capture_default_str();
   app.add_flag("--recorded", recorded_, "The recorder runs: writers also wait for its readers");
+  app.add_flag("--join", joining_,
+               "Started mid-flight (a restart): accept input stamps from any step of the run");
   app.add_option(
       "--expect", expect,
       "Comma list of the flight's services (default: the manifest's flight nodes this scenario "
@@ -186,7 +188,9 @@ void Service::wait_for(const std::function<bool()>& matched, const std::string& 
   const std::int64_t deadline =
       runtime::monotonic_ns() + static_cast<std::int64_t>(input_timeout_s_ * 1e9);
   while (!matched()) {
-    if (runtime::stop_requested()) throw ServiceError("stopped while waiting for " + what);
+    if (runtime::stop_requested()) {
+      throw ServiceError("stopped while waiting for " + what + (detail ? ": " + detail() : ""));
+    }
     if (runtime::monotonic_ns() > deadline) {
       throw ServiceError("timed out after " + std::to_string(input_timeout_s_) + " s waiting for " +
                          what + (detail ? ": " + detail() : std::string()));

@@ -94,6 +94,10 @@ class Service {
   // Readers each writer must match beyond its consumers before the run starts: 1 when the
   // recorder records this run (--recorded), so that it misses no sample from step 0.
   int recorder_readers() const { return recorded_ ? 1 : 0; }
+  // Started mid-flight (--join): inputs may come from any step of the run.
+  bool joining() const { return joining_; }
+  // CLOCK_MONOTONIC when this service started [ns].
+  std::int64_t started_ns() const { return started_ns_; }
   bus::Participant& participant() { return *participant_; }
   bus::QosProfile qos(bus::TopicId topic) const;
   EventCounters& events() { return *events_; }
@@ -116,6 +120,8 @@ class Service {
   void set_state(ServiceState s);
   // Call often from the main loop: publishes a heartbeat at 1 Hz with the last step handled.
   void heartbeat(std::uint64_t last_sim_step);
+  // The same while waiting: the last step handled stays as it was.
+  void keep_alive() { heartbeat(last_step_); }
   // Publishes every change of this service's failsafe state on ServiceStatus and logs it (at
   // most one line a second; the others are counted in the next line and in a summary written
   // with the stats). `t_s` is the run's time.
@@ -146,6 +152,8 @@ class Service {
   int domain_id_ = 0;
   double input_timeout_s_ = 20.0;
   bool recorded_ = false;
+  bool joining_ = false;
+  std::int64_t started_ns_ = runtime::monotonic_ns();
   std::filesystem::path out_dir_;
   std::unique_ptr<EventCounters> events_;
   std::unique_ptr<bus::Participant> participant_;

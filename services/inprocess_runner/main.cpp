@@ -18,16 +18,19 @@ int main(int argc, char** argv) {
   std::vector<std::string> overrides;
   bool printed = false;
   int decimation = 0;
-  app.add_option("scenario", scenario_file, "Scenario YAML file")
-      ->required()
-      ->check(CLI::ExistingFile);
+  // Checked by the loader (a missing, special or oversized file is exit 2 naming it).
+  app.add_option("scenario", scenario_file, "Scenario YAML file")->required();
   app.add_option("-o,--out", out_dir, "Output folder (created)")->capture_default_str();
   app.add_option("--set", overrides, "Override a scenario key, e.g. --set duration_s=10");
   app.add_flag("--printed", printed,
                "Fly the paper as printed: all fixes of docs/fixes.md off, ideal actuator");
   app.add_option("--decimation", decimation, "Write every N-th plant step (default: scenario)")
       ->check(CLI::PositiveNumber);
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // bad arguments are exit 2, as a bad scenario file
+  }
 
   if (printed) {
     const auto& p = blf::printed_design_overrides();

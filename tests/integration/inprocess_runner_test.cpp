@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "run_command.hpp"
 
@@ -84,8 +85,52 @@ TEST(InprocessRunner, BadScenarioNamesFileAndKey) {
 
 TEST(InprocessRunner, MissingScenarioFileIsAnError) {
   const Result r = run("/nonexistent/scenario.yaml");
-  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("/nonexistent/scenario.yaml"), std::string::npos) << r.output;
+}
+
+// Each once crashed, hung, flew nothing with exit 0, or left CLI11's own code: now exit 2 with
+// the file and the key, quickly (`timeout` turns a hang into 124).
+TEST(InprocessRunner, EveryBadInputIsExitTwoWithTheFileAndKey) {
+  const fs::path out = fresh_dir("cli");
+  const std::string s1 = kDir + "/s1_stationary.yaml";
+  const fs::path fifo = fs::temp_directory_path() / "blf_runner_test_fifo";
+  fs::remove(fifo);
+  ASSERT_EQ(std::system(("mkfifo " + fifo.string()).c_str()), 0);
+  std::string many = "obstacles=[";
+  for (int i = 1; i <= 33; ++i) {
+    many += (i > 1 ? ", " : "") + std::string("{id: ") + std::to_string(i) +
+            ", initial_position_m: [" + std::to_string(3 * i) + ", -20, 0], safety_radius_m: 1}";
+  }
+  many += "]";
+  std::string waypoints = "goal.waypoints_m=[";
+  for (int i = 0; i < 17; ++i)
+    waypoints += (i > 0 ? ", " : "") + std::string("[0, 0, ") + std::to_string(i) + "]";
+  waypoints += "]";
+  struct Case {
+    std::string args, file, key;
+  };
+  const std::vector<Case> cases = {
+      {s1 + " --set rates.plant_hz=4294967296", "s1_stationary.yaml", "rates.plant_hz"},
+      {s1 + " --set duration_s=1e300", "s1_stationary.yaml", "duration_s"},
+      {s1 + " --set rates.plant_hz=100000 --set duration_s=20000", "s1_stationary.yaml",
+       "duration_s"},
+      {s1 + " --set '" + many + "'", "s1_stationary.yaml", "obstacles: 33 obstacles"},
+      {s1 + " --set '" + waypoints + "'", "s1_stationary.yaml", "goal.waypoints_m: 17"},
+      {fs::temp_directory_path().string(), fs::temp_directory_path().string(), "a directory"},
+      {"/dev/zero", "/dev/zero", "not a regular file"},
+      {fifo.string(), fifo.string(), "not a regular file"},
+      {s1 + " --decimation -3", "--decimation", ""},
+  };
+  for (const Case& c : cases) {
+    const Result r = blf::testing::run_command("timeout 20 " + kRunner + " " + c.args + " --out " +
+                                               out.string());
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.file), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.key), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(out / "metrics.json")) << c.args;
+  }
+  fs::remove(fifo);
 }
 
 }  // namespace

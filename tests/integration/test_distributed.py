@@ -257,6 +257,29 @@ class LauncherFailures(unittest.TestCase):
             self.assertIn("s1_stationary.yaml: obstacles[1].safety_radius_m: must be > 0", log)
             self.assertEqual(pids_started(log), [])
 
+    def test_every_bad_file_and_bound_is_exit_2_before_anything_starts(self):
+        # Each once ended in a traceback, a hang or a service failing at its start (exit 4).
+        with tempfile.TemporaryDirectory(prefix="blf_badfile_") as tmp:
+            fifo = pathlib.Path(tmp) / "fifo.yaml"
+            os.mkfifo(fifo)
+            many = ", ".join(f"{{id: {i}, initial_position_m: [{3 * i}, -20, 0], "
+                             f"safety_radius_m: 1}}" for i in range(1, 34))
+            cases = [((tmp,), f"{tmp}: cannot open scenario file: it is a directory"),
+                     (("/dev/zero",), "/dev/zero: cannot open scenario file: not a regular file"),
+                     ((fifo,), f"{fifo}: cannot open scenario file: not a regular file"),
+                     ((SCENARIOS / "s1_stationary.yaml", "--set", f"obstacles=[{many}]"),
+                      "s1_stationary.yaml: obstacles: 33 obstacles; at most 32"),
+                     ((SCENARIOS / "s1_stationary.yaml", "--set", "duration_s=1e300"),
+                      "s1_stationary.yaml: duration_s: "),
+                     ((SCENARIOS / "s1_stationary.yaml", "--set", "rates.plant_hz=4294967296"),
+                      "s1_stationary.yaml: rates.plant_hz: must be in (0, 100000]")]
+            for args, message in cases:
+                rc, log = launch(args[0], tmp, DOMAIN_BASE + 7, *args[1:], timeout=60)
+                self.assertEqual(rc, 2, log)
+                self.assertIn(message, log)
+                self.assertNotIn("Traceback", log)
+                self.assertEqual(pids_started(log), [])
+
     def test_ctrl_c_stops_everything(self):
         with tempfile.TemporaryDirectory(prefix="blf_sigint_") as tmp:
             cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"),

@@ -18,6 +18,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = pathlib.Path(os.environ.get("BLF_BIN_DIR", ROOT / "build" / "services"))
 S2 = ROOT / "deploy" / "scenarios" / "s2_moving.yaml"
 S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
+S1_REAL_VEHICLE = ROOT / "deploy" / "scenarios" / "s1_real_vehicle.yaml"
 
 # One fault of each kind, on six links, plus a 0.2 s setpoint outage that engages attitude
 # control's failsafe. Together they keep S2 safe in-process (with 10 % loss on RotorCommand and
@@ -147,18 +148,18 @@ class CrashRestart(unittest.TestCase):
     PID and started again; the failsafe covers the gap, the restarted service picks up the
     durable goal and its inputs, and the flight ends at its full length with every bound kept."""
 
-    def fly(self, service, at, gap):
+    def fly(self, service, at, gap, scenario=S1, services=5):
         tmp = tempfile.TemporaryDirectory(prefix="blf_restart_")
         self.addCleanup(tmp.cleanup)
         out = pathlib.Path(tmp.name)
-        rc, log = launch(S1, out, "--mode", "realtime", "--vendor", "cyclonedds",
+        rc, log = launch(scenario, out, "--mode", "realtime", "--vendor", "cyclonedds",
                          "--set", "duration_s=6", *REALTIME_S1_OFF_PATH,
                          "--restart", f"{service}:{at}:{gap}")
         self.assertEqual(rc, 0, log)
         self.assertRegex(log, rf"SIGKILL {service} \(pid \d+\), restart in {gap:g} s")
         self.assertRegex(log, rf"restarted {service} \(pid \d+, cyclonedds\)")
         pids = [int(p) for p in re.findall(r"\(pid (\d+),", log)]
-        self.assertEqual(len(pids), 6, log)  # five services and the restarted one
+        self.assertEqual(len(pids), services + 1, log)  # the services and the restarted one
         for pid in pids:
             self.assertFalse(alive(pid), f"pid {pid} left running\n{log}")
         m = json.loads((out / "metrics.json").read_text())
@@ -191,6 +192,22 @@ class CrashRestart(unittest.TestCase):
         self.assertLess(back["t_s"], first["t_s"] + 1.5)
         self.assertEqual(log.count("] ready"), 2)
 
+    def test_state_estimator_gap_is_covered_by_the_mixer_hover(self):
+        # The real-vehicle S1: the controllers run on each estimate, so without the estimator
+        # they pause and the mixer hovers; the restarted estimator publishes from its first
+        # fix on (never the scenario's start) and the controllers take over again.
+        m, log = self.fly("state_estimator", 2.0, 0.3, scenario=S1_REAL_VEHICLE, services=6)
+        mixer = m["services"]["mixer"]["failsafe"]
+        self.assertEqual(mixer["activations"], 1)  # the gap (the chain's first 20 ms are not one)
+        # Killed 2 s after ready: the hover and the return after 1.5 s.
+        first, back = [t for t in mixer["first_transitions"] if t["t_s"] > 1.5][:2]
+        self.assertEqual(first["to"], "mixer_hover")
+        self.assertEqual(back["to"], "none")
+        self.assertGreater(back["t_s"] - first["t_s"], 0.2)  # about the 0.3 s gap
+        self.assertLess(back["t_s"], first["t_s"] + 1.5)
+        self.assertEqual(log.count("] ready"), 2)
+        self.assertGreater(m["services"]["state_estimator"]["published"], 1000)  # the restarted
+
     def test_mixer_gap_holds_the_last_rotor_command(self):
         # Nothing downstream of the mixer has a failsafe: the plant holds the last command for
         # the 0.3 s, as rotors hold their last speed, and the bound is kept.
@@ -209,6 +226,41 @@ class CrashRestart(unittest.TestCase):
         # plant's truth stops when the run ends).
         self.assertEqual(back["to"], "none")
         self.assertLess(back["t_s"], hold["t_s"] + 2.0)
+
+
+class HungService(unittest.TestCase):
+    """Real time, S1 off the path: the mixer is SIGSTOPped for 3.5 s (hung, not dead). The
+    plant's actuator watchdog stops the rotors once no command has come for 3 command periods
+    (failsafe.plant), the launcher reports the silent heartbeat with the PID, and nothing is left
+    running. The vehicle falls meanwhile, as one whose ESCs lost their signal: the flight may
+    diverge after it, so its exit code may be 1."""
+
+    def test_stopped_mixer_trips_the_actuator_watchdog_and_the_heartbeat_check(self):
+        tmp = tempfile.TemporaryDirectory(prefix="blf_hung_")
+        self.addCleanup(tmp.cleanup)
+        out = pathlib.Path(tmp.name)
+        rc, log = launch(S1, out, "--mode", "realtime", "--vendor", "cyclonedds",
+                         "--set", "duration_s=7", *REALTIME_S1_OFF_PATH, "--stop", "mixer:2:3.5")
+        self.assertIn(rc, (0, 1), log)
+        self.assertRegex(log, r"SIGSTOP mixer \(pid \d+\) for 3.5 s")
+        self.assertRegex(log, r"mixer \(pid \d+\): no heartbeat for [3-9]\.\d s; stopped or hung")
+        pids = [int(p) for p in re.findall(r"\(pid (\d+),", log)]
+        self.assertEqual(len(pids), 5, log)
+        for pid in pids:
+            self.assertFalse(alive(pid), f"pid {pid} left running\n{log}")
+        m = json.loads((out / "metrics.json").read_text())
+        plant = m["services"]["plant_sim"]["failsafe"]
+        tr = plant["first_transitions"]
+        # The rotors stop about 2 s after ready and stay stopped for the 3.5 s (a loaded two-core
+        # machine can also delay the mixer past 3 ms for a step earlier on: those are short).
+        long_off = [(a["t_s"], b["t_s"]) for a, b in zip(tr, tr[1:] + [{"t_s": 1e9}])
+                    if a["to"] == "motors_off" and b["t_s"] - a["t_s"] > 3.0 and a["t_s"] < 3.0]
+        self.assertEqual(len(long_off), 1, plant)  # (a diverged run ends with its rotors off)
+        self.assertGreater(long_off[0][0], 1.5)
+        self.assertLess(long_off[0][0], 3.0)
+        gaps = [g for g in m["heartbeat_gaps"] if g["service"] == "mixer"]
+        self.assertTrue(gaps, m["heartbeat_gaps"])
+        self.assertGreater(gaps[0]["silent_s"], 3.0)
 
 
 if __name__ == "__main__":

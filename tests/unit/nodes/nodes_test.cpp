@@ -150,6 +150,53 @@ TEST(MixerNode, StaleInputEngagesTheHoverFailsafe) {
   EXPECT_EQ(mx.failsafe_state(), FailsafeState::kMixerHover);
 }
 
+// A restarted estimator in real time: silent until a fix initialises it, never the scenario's
+// start as the present. In lockstep it publishes every step, the start until the first fix.
+TEST(StateEstimatorNode, InRealTimePublishesNothingBeforeItsFirstFix) {
+  const Scenario s = s1({"estimator.enabled=true"});
+  const auto count = [](const node::Outbox& out, Vec3* position) {
+    int n = 0;
+    out.for_each([&](const auto& m) {
+      if constexpr (std::is_same_v<std::decay_t<decltype(m)>, msg::StateEstimate>) {
+        ++n;
+        *position = node::vec3(m.position_m);
+      }
+    });
+    return n;
+  };
+  msg::SensorReadings imu{};
+  imu.accel_m_s2 = {0.0, 0.0, s.vehicle.gravity_m_s2};
+  imu.stamp = {2000, 2.0, 0, 0};
+  Vec3 p = Vec3::Zero();
+  for (const bool realtime : {true, false}) {
+    nodes::StateEstimatorNode est;
+    est.configure(s);
+    node::Inbox in;
+    in.add(imu);
+    node::Outbox out;
+    est.step({2000, 2.0, realtime, 0, 0}, in, out);
+    if (realtime) {
+      EXPECT_EQ(count(out, &p), 0);
+    } else {
+      ASSERT_EQ(count(out, &p), 1);
+      EXPECT_EQ(p, s.initial_state.position_m);
+    }
+  }
+  nodes::StateEstimatorNode est;
+  est.configure(s);
+  msg::SensorReadings fix = imu;
+  fix.stamp = {2001, 2.001, 0, 0};
+  fix.has_fix = true;
+  fix.position_m = {1.0, 2.0, 3.0};
+  node::Inbox in;
+  in.add(imu);
+  in.add(fix);
+  node::Outbox out;
+  est.step({2001, 2.001, true, 0, 0}, in, out);
+  ASSERT_EQ(count(out, &p), 1);
+  EXPECT_NEAR((p - Vec3(1.0, 2.0, 3.0)).norm(), 0.0, 1e-9);
+}
+
 TEST(Nodes, EveryDeclaredParameterSectionIsReadByANode) {
   const Scenario s = s1({"estimator.enabled=true"});  // every node flies
   nodes::PlantNode plant;

@@ -429,7 +429,7 @@ TEST(ScenarioErrors, RateMustDividePlantRate) {
   EXPECT_EQ(min_error({"rates={plant_hz: 1010, attitude_hz: 1010, position_hz: 101}"}),
             "test.yaml: rates.perception_hz: rates.plant_hz (1010) must be an integer multiple of "
             "this rate (got 50)");
-  EXPECT_EQ(s1_error({"rates.plant_hz=0"}), "rates.plant_hz: must be > 0 (got 0)");
+  EXPECT_EQ(s1_error({"rates.plant_hz=0"}), "rates.plant_hz: must be in (0, 100000] (got 0)");
   EXPECT_NO_THROW(load_scenario(kS1, {"rates.plant_hz=2000", "rates.perception_hz=40"}));
 }
 

@@ -1,0 +1,109 @@
+"""Validated inputs through the real processes (docs/faults.md, "Validated inputs"; loopback
+only): hostile writers on the domain (services/blf_rogue) send NaN, out-of-range values, stamps
+from the future and an impossible NavigationGoal. The readers refuse and count them, the flight
+stays bitwise the in-process one in lockstep, and in real time it stays safe."""
+import csv
+import json
+import pathlib
+import subprocess
+import sys
+import tempfile
+import unittest
+
+from blf_testing import BIN, REALTIME_S1_OFF_PATH, ROOT, alive, dds_env, fresh_domain, rows
+
+S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
+
+# topic, kind: each reaches a different reader (plant_sim; mixer; attitude_control and
+# position_control).
+ROGUES = [("RotorCommand", "nan"), ("ThrustTorque", "out_of_range"),
+          ("VehicleState", "future")]
+
+
+class RogueWriters(unittest.TestCase):
+    def fly(self, mode, vendor, *extra, rogues=ROGUES, expect_rc=0):
+        tmp = tempfile.TemporaryDirectory(prefix="blf_rogue_")
+        self.addCleanup(tmp.cleanup)
+        out = pathlib.Path(tmp.name)
+        domain = fresh_domain()
+        procs = []
+        for topic, kind in rogues:
+            # Bounded: 10 s at most; ended by PID below once the flight is over.
+            p = subprocess.Popen([str(BIN / "blf_rogue"), "--vendor", vendor, "--domain",
+                                  str(domain), "--mode", mode, "--topic", topic, "--kind", kind,
+                                  "--count", "5000", "--rate-hz", "500"],
+                                 env=dds_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 text=True)
+            procs.append(p)
+            self.addCleanup(self.end, p)
+        cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"), str(S1), "--out", str(out),
+               "--domain", str(domain), "--bin-dir", str(BIN), "--quiet", "--mode", mode,
+               "--vendor", vendor, *extra]
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        log = r.stdout + r.stderr
+        for p in procs:
+            self.end(p)
+        self.assertEqual(r.returncode, expect_rc, log)
+        m = json.loads((out / "metrics.json").read_text())
+        return m, out, log
+
+    @staticmethod
+    def end(p):
+        if p.poll() is None:
+            p.terminate()
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        assert not alive(p.pid)
+
+    def check_refused(self, m, out):
+        rejected = m["rejected_samples"]
+        self.assertGreater(rejected.get("RotorCommand", {}).get("not_finite", 0), 0, rejected)
+        self.assertGreater(rejected.get("ThrustTorque", {}).get("out_of_range", 0), 0, rejected)
+        self.assertGreater(rejected.get("VehicleState", {}).get("stamp_window", 0), 0, rejected)
+        # Per reader too: the plant refused the rotor commands.
+        plant = m["services"]["plant_sim"]["rejected_samples"]
+        self.assertGreater(plant["RotorCommand"]["not_finite"], 0)
+        self.assertIn("refused", (out / "plant_sim.log").read_text())
+
+    def test_lockstep_flight_is_bitwise_unaffected(self):
+        m, out, log = self.fly("lockstep", "fastdds", "--set", "duration_s=3")
+        self.check_refused(m, out)
+        self.assertFalse(m["diverged"], m["diverged_reason"])
+        ref = pathlib.Path(tempfile.mkdtemp(prefix="blf_rogue_ref_"))
+        self.addCleanup(lambda: subprocess.run(["rm", "-rf", str(ref)]))
+        subprocess.run([str(BIN / "blf_inprocess"), str(S1), "--out", str(ref), "--set",
+                        "duration_s=3"], check=True, capture_output=True)
+        with open(out / "trajectory.csv") as f:
+            cols = next(csv.reader(f))  # the plant's columns (in process adds the controller's)
+        got = [[r[c] for c in cols] for r in rows(out / "trajectory.csv")]
+        want = [[r[c] for c in cols] for r in rows(ref / "trajectory.csv")]
+        self.assertEqual(len(got), len(want))
+        differ = sum(1 for a, b in zip(got, want) if a != b)
+        self.assertEqual(differ, 0, f"{differ} of {len(got)} rows differ from the in-process run")
+
+    def test_an_impossible_goal_is_refused_and_the_flight_does_not_start(self):
+        # 100000 waypoints once crashed position_control. The goal is keyed by vehicle, kept
+        # last-only: a rogue writing it faster than once keeps the plant's out of the reader, so
+        # position_control never gets a goal it accepts. It says so and the flight does not start.
+        m, out, log = self.fly("lockstep", "fastdds", "--input-timeout", "4",
+                               rogues=[("NavigationGoal", "out_of_range")], expect_rc=4)
+        pc = (out / "position_control.log").read_text()
+        self.assertRegex(pc, r"waiting for the NavigationGoal: every one came was refused: "
+                             r'\{"NavigationGoal":\{"out_of_range":\d+\}\}')
+        self.assertNotIn("Segmentation", log)
+        self.assertEqual(m["services"].get("position_control", {}).get("published", 0), 0)
+
+    def test_realtime_flight_stays_safe(self):
+        m, out, log = self.fly("realtime", "cyclonedds", "--set", "duration_s=4",
+                               *REALTIME_S1_OFF_PATH)
+        self.check_refused(m, out)
+        self.assertFalse(m["diverged"], m["diverged_reason"])
+        self.assertEqual(m["safety_violations"], 0)
+        self.assertAlmostEqual(m["duration_s"], 4.0, delta=0.01)
+
+
+if __name__ == "__main__":
+    unittest.main()
