@@ -131,8 +131,11 @@ estimator:
 
 # The mixer judges a ThrustTorque by the age of the state it derives from: three links of 5-7 ms
 # make that up to 24 ms, so the default 20 ms timeout would hover on commands that are in time.
+# In real time the plant's actuator watchdog waits 50 command periods, not 3: the RotorCommand
+# link's jitter and two loaded cores leave gaps between arrivals (up to 23 ms measured).
 failsafe:
   mixer: {input_timeout_s: 0.05}
+  plant: {command_timeout_periods: 50}
 
 # 5 ms plus 0-2 ms uniform jitter on every link of the chain (docs/faults.md).
 faults:
