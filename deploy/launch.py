@@ -81,6 +81,9 @@ def parse_args(argv):
                         "actuator watchdog and the launcher's heartbeat check see it)")
     p.add_argument("--record", action="store_true",
                    help="also start the recorder: every topic into <out>/recording.mcap")
+    p.add_argument("--recorder-fatal", action="store_true",
+                   help="stop the flight when the recorder dies or fails (default: the flight "
+                        "goes on without it, and metrics.json says when it was lost)")
     p.add_argument("--recorder-opt", action="append", default=[], metavar="OPT",
                    help="option passed to the recorder as is (repeatable; implies --record), "
                         "e.g. --recorder-opt=--compression=none --recorder-opt=--flush-ms=500")
@@ -210,6 +213,7 @@ class Launcher:
         self.seen = {}  # service -> time.monotonic() of its latest ServiceStatus
         self.silent = {}  # service -> when its heartbeat was reported missing
         self.stalls = []  # heartbeat gaps, for metrics.json
+        self.lost = {}  # service -> how it was lost while the flight went on (the recorder)
         self.monitors = []
 
     def start_monitor(self):
@@ -421,11 +425,15 @@ class Launcher:
                     return 4
             for name in self.procs:
                 if self.state_of(name) == "failed" and name not in restarting:
+                    if self.spare(name, "reported FAILED", t0):
+                        continue
                     self.say(f"{name} reported FAILED; stopping the run:\n{self.tail(name)}")
                     return 4
             for name, p in self.procs.items():
                 rc = p.poll()
                 if rc is not None and rc != 0 and name not in restarting:
+                    if self.spare(name, f"died with code {rc}", t0):
+                        continue
                     self.say(f"{name} (pid {p.pid}) died with code {rc}; stopping the run:\n"
                              f"{self.tail(name)}")
                     return 4
@@ -437,6 +445,19 @@ class Launcher:
                     last_shown = prog
             time.sleep(0.1 if self.a.quiet else 0.5)
         return 130
+
+    def spare(self, name, what, t0):
+        """The recorder is outside the control loop: unless --recorder-fatal, the flight goes on
+        without it. True if `name` is spared (reported once)."""
+        if name != "recorder" or self.a.recorder_fatal:
+            return False
+        if name not in self.lost:
+            p = self.procs[name]
+            self.lost[name] = {"what": what, "after_ready_s": round(time.monotonic() - t0, 3),
+                               "exit_code": p.poll()}
+            self.say(f"{name} (pid {p.pid}) {what}; the flight goes on without a recording "
+                     f"(--recorder-fatal stops it instead):\n{self.tail(name)}")
+        return True
 
     def watch_heartbeats(self, restarting):
         """A service whose ServiceStatus heartbeat (1 Hz) stops while its process lives is
@@ -463,7 +484,8 @@ class Launcher:
         while time.monotonic() < deadline and any(p.poll() is None for p in self.procs.values()):
             time.sleep(0.05)
         bad = [(n, p.returncode) for n, p in self.procs.items()
-               if p.returncode is not None and p.returncode != 0 and n != CLOCK]
+               if p.returncode is not None and p.returncode != 0 and n != CLOCK
+               and n not in self.lost]
         # Exit 1 is a divergence, or a failure: its ServiceStatus tells them apart.
         until = time.monotonic() + 1.0
         while rc == 1 and self.state_of(CLOCK) != "failed" and time.monotonic() < until:
@@ -526,7 +548,7 @@ class Launcher:
         if plant.exists():
             merged = json.loads(plant.read_text())
         merged["deployment"] = {"mode": self.a.mode, "vendors": self.a.vendors,
-                                "launcher_exit_code": rc}
+                                "launcher_exit_code": rc, "lost": self.lost}
         merged["services"] = {}
         merged["faults"] = {}
         merged["failsafe_activations"] = 0

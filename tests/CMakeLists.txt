@@ -230,6 +230,7 @@ set(BLF_REC_TESTS
   Recording.test_export_matches_what_the_plant_published
   Recording.test_foreign_and_truncated_files_are_clear_errors
   KilledRecorder.test_sigkill_loses_at_most_the_last_flush_interval
+  KilledRecorder.test_recorder_fatal_stops_the_flight
   RealTimeRecording.test_nothing_dropped_at_full_rate
   Replay.test_lockstep_replay_into_position_control_is_bitwise)
 blf_python_tests(test_recording recording 300 ${BLF_REC_TESTS})

@@ -132,8 +132,13 @@ class KilledRecorder(unittest.TestCase):
             out = pathlib.Path(tmp)
             rc, log = launch(out, DOMAIN_BASE + 2, "--vendor", "cyclonedds", "--mode", "realtime",
                              "--set", "duration_s=10", "--kill", "recorder:3.0", *REALTIME_S1_OFF_PATH)
-            self.assertEqual(rc, 4, log)
-            self.assertIn("recorder", log)
+            # The recorder is outside the loop: the flight flies on to its end without it.
+            self.assertEqual(rc, 0, log)
+            self.assertRegex(log, r"recorder \(pid \d+\) died with code -9; the flight goes on")
+            m = json.loads((out / "metrics.json").read_text())
+            self.assertAlmostEqual(m["duration_s"], 10.0, delta=0.01)
+            self.assertEqual(m["deployment"]["lost"]["recorder"]["exit_code"], -9)
+            self.assertEqual(m["safety_violations"], 0)
             damaged, fixed = out / "recording.mcap", out / "recovered.mcap"
             rc, info = rec("info", damaged)
             self.assertEqual(rc, 2, info)
@@ -145,6 +150,16 @@ class KilledRecorder(unittest.TestCase):
             # (the run start itself is counted from readiness, so allow the flush interval twice).
             span = float(info.split(" s, library")[0].split(", ")[-1])
             self.assertGreater(span, 2.6, info)
+
+
+    def test_recorder_fatal_stops_the_flight(self):
+        with tempfile.TemporaryDirectory(prefix="blf_killf_") as tmp:
+            out = pathlib.Path(tmp)
+            rc, log = launch(out, DOMAIN_BASE + 2, "--vendor", "cyclonedds", "--mode", "realtime",
+                             "--set", "duration_s=6", "--kill", "recorder:1.0",
+                             "--recorder-fatal", *REALTIME_S1_OFF_PATH)
+            self.assertEqual(rc, 4, log)
+            self.assertRegex(log, r"recorder \(pid \d+\) died with code -9; stopping the run")
 
 
 class RealTimeRecording(unittest.TestCase):
