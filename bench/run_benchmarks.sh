@@ -128,6 +128,7 @@ launch_run() {  # launch_run MODE NAME DOMAIN DURATION VENDOR-ARGS...
   shift 4
   mkdir -p "$out"
   "$root/deploy/launch.sh" "${run_scenario:-$scenario}" "$@" --mode "$mode" --out "$out" --domain "$domain" \
+    --bin-dir "$build/services" \
     --set "duration_s=$dur" --quiet >"$out/launch.log" 2>&1
   local rc=$?
   echo "$rc" >"$out/launch_rc"
