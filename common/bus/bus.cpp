@@ -24,6 +24,17 @@ Vendor default_vendor() {
   throw BusError(std::string("BLF_DDS_VENDOR='") + env + "' is not fastdds or cyclonedds");
 }
 
+std::string guid_text(const std::uint8_t (&bytes)[16]) {
+  static const char* kHex = "0123456789abcdef";
+  std::string out;
+  for (int i = 0; i < 16; ++i) {
+    if (i == 12) out += '.';
+    out += kHex[bytes[i] >> 4];
+    out += kHex[bytes[i] & 0xf];
+  }
+  return out;
+}
+
 const char* event_name(EventKind k) {
   switch (k) {
     case EventKind::kDeadlineMissed:

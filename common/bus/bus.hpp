@@ -54,7 +54,13 @@ struct Event {
   // local type blf_msgs::VehicleState"
   std::string detail;
   std::int64_t total = 0;  // the vendor's running total for this status (type mismatches: ours)
+  // kMatched on a reader: the writers matched now, and the GUID of the one that came (empty when
+  // one left or the vendor could not tell).
+  int matched_now = -1;
+  std::string remote_writer_guid;
 };
+// A GUID as text: the 12-byte prefix and the 4-byte entity id in hex, "prefix.entity".
+std::string guid_text(const std::uint8_t (&bytes)[16]);
 // Called from middleware threads: must be thread-safe and must not block.
 using EventHandler = std::function<void(const Event&)>;
 

@@ -71,7 +71,7 @@ class TypeMismatchTracker {
     out.push_back(Event{EventKind::kTypeMismatch, r.topic,
                         std::string(r.writer ? "remote writer" : "remote reader") + " type " +
                             r.type + ", local type " + local_type,
-                        ++total_});
+                        ++total_, -1, std::string()});
   }
 
   std::mutex mu_;

@@ -19,7 +19,21 @@ std::uint64_t scenario_digest(const std::string& text, const std::vector<std::st
 }
 
 void EventCounters::on_event(const bus::Event& e) {
-  if (e.kind == bus::EventKind::kMatched) return;  // informational only
+  if (e.kind == bus::EventKind::kMatched) {
+    // A reader's topic has one writer in the topology (or many: writer=*). A second one is
+    // another process on the domain: without DDS-Security only the input checks stand between
+    // its samples and the node, so say who it is.
+    const TopicDecl* d = Topology::standard().topic(e.topic);
+    if (d != nullptr && d->writer != "*" && e.matched_now > 1 && !e.remote_writer_guid.empty()) {
+      std::lock_guard lock(mu_);
+      unexpected_[e.topic].push_back(e.remote_writer_guid);
+      spdlog::warn(
+          "a second writer on {}: GUID {} ({} matched; the topology has one, {}); its "
+          "samples still go through the input checks",
+          e.topic, e.remote_writer_guid, e.matched_now, d->writer);
+    }
+    return;  // otherwise informational only
+  }
   // A writer coming alive (at discovery) is normal; losing one is what deserves a warning.
   const bool benign = e.kind == bus::EventKind::kLivelinessChanged &&
                       e.detail.find("not_alive 0") != std::string::npos;
@@ -42,6 +56,13 @@ long EventCounters::count(bus::EventKind kind) const {
     if (key.first == static_cast<int>(kind)) n += en.count;
   }
   return n;
+}
+
+nlohmann::json EventCounters::unexpected_writers() const {
+  std::lock_guard lock(mu_);
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [topic, guids] : unexpected_) j[topic] = guids;
+  return j;
 }
 
 nlohmann::json EventCounters::to_json() const {
@@ -279,6 +300,7 @@ void Service::write_stats(nlohmann::json stats) const {
   stats["vendor"] = bus::vendor_name(vendor_);
   stats["mode"] = lockstep() ? "lockstep" : "realtime";
   stats["dds_events"] = events_->to_json();
+  stats["unexpected_writers"] = events_->unexpected_writers();
   std::ofstream(out_dir_ / (std::string(name()) + ".json")) << stats.dump(2) << '\n';
 }
 

@@ -52,10 +52,14 @@ class EventCounters {
   void on_event(const bus::Event& e);
   nlohmann::json to_json() const;
   long count(bus::EventKind kind) const;
+  // The GUIDs of writers beyond the one the topology gives a topic (idl/blf_msgs.idl), per
+  // topic: another process writes it (docs/faults.md, Validated inputs).
+  nlohmann::json unexpected_writers() const;
 
  private:
   std::string service_;
   mutable std::mutex mu_;
+  std::map<std::string, std::vector<std::string>> unexpected_;
   struct Entry {
     long count = 0;
     runtime::RateLimit limit;

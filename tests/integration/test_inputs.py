@@ -66,7 +66,11 @@ class RogueWriters(unittest.TestCase):
         # Per reader too: the plant refused the rotor commands.
         plant = m["services"]["plant_sim"]["rejected_samples"]
         self.assertGreater(plant["RotorCommand"]["not_finite"], 0)
-        self.assertIn("refused", (out / "plant_sim.log").read_text())
+        plant_log = (out / "plant_sim.log").read_text()
+        self.assertIn("refused", plant_log)
+        # The rogue is named: a second writer where the topology has one.
+        self.assertRegex(plant_log, r"a second writer on RotorCommand: GUID [0-9a-f]{24}\.[0-9a-f]{8}")
+        self.assertTrue(m["services"]["plant_sim"]["unexpected_writers"]["RotorCommand"])
 
     def test_lockstep_flight_is_bitwise_unaffected(self):
         m, out, log = self.fly("lockstep", "fastdds", "--set", "duration_s=3")

@@ -30,10 +30,11 @@ struct ListenerCtx {
   EventHandlerPtr handler;
 
   // Never lets an exception escape into Cyclone's C threads.
-  void emit(EventKind kind, std::string detail, std::int64_t total) const noexcept {
+  void emit(EventKind kind, std::string detail, std::int64_t total, int matched_now = -1,
+            std::string writer_guid = {}) const noexcept {
     if (!handler || !*handler) return;
     try {
-      (*handler)(Event{kind, topic, std::move(detail), total});
+      (*handler)(Event{kind, topic, std::move(detail), total, matched_now, std::move(writer_guid)});
     } catch (...) {  // NOLINT(bugprone-empty-catch): nothing sensible to do on this thread
     }
   }
@@ -118,10 +119,21 @@ inline void on_sample_rejected(dds_entity_t, const dds_sample_rejected_status_t 
                         : "not rejected";
   ctx(arg).emit(EventKind::kSampleRejected, why, s.total_count);
 }
-inline void on_subscription_matched(dds_entity_t, const dds_subscription_matched_status_t s,
+inline void on_subscription_matched(dds_entity_t reader, const dds_subscription_matched_status_t s,
                                     void* arg) {
+  std::string guid;
+  if (s.current_count_change > 0) {  // the writer that came: its GUID from discovery
+    if (dds_builtintopic_endpoint_t* ep =
+            dds_get_matched_publication_data(reader, s.last_publication_handle)) {
+      std::uint8_t b[16];
+      for (int i = 0; i < 16; ++i) b[i] = ep->key.v[i];
+      guid = guid_text(b);
+      dds_builtintopic_free_endpoint(ep);
+    }
+  }
   ctx(arg).emit(EventKind::kMatched,
-                "reader " + matched_detail(s.current_count, s.current_count_change), s.total_count);
+                "reader " + matched_detail(s.current_count, s.current_count_change), s.total_count,
+                static_cast<int>(s.current_count), std::move(guid));
 }
 
 // Writer side.

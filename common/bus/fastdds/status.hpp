@@ -4,6 +4,7 @@
 // directly (it must be thread-safe and must not block); nothing is locked while it runs, and an
 // exception from it is swallowed rather than thrown into a Fast DDS thread. The detail strings
 // match the Cyclone backend's (bus/cyclonedds/status.hpp).
+#include <fastdds/rtps/common/InstanceHandle.h>
 #include <fastdds/dds/core/policy/QosPolicies.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
@@ -81,12 +82,22 @@ inline const char* rejected_reason(dds::SampleRejectedStatusKind k) {
 }
 
 inline void emit(const EventHandler& h, EventKind kind, const std::string& topic,
-                 std::string detail, std::int64_t total) noexcept {
+                 std::string detail, std::int64_t total, int matched_now = -1,
+                 std::string writer_guid = {}) noexcept {
   if (!h) return;
   try {
-    h(Event{kind, topic, std::move(detail), total});
+    h(Event{kind, topic, std::move(detail), total, matched_now, std::move(writer_guid)});
   } catch (...) {  // never unwind into a Fast DDS thread
   }
+}
+
+// The GUID of a remote writer from its instance handle (which holds the GUID in Fast DDS).
+inline std::string writer_guid(const eprosima::fastrtps::rtps::InstanceHandle_t& h) {
+  const eprosima::fastrtps::rtps::GUID_t g = eprosima::fastrtps::rtps::iHandle2GUID(h);
+  std::uint8_t b[16];
+  for (int i = 0; i < 12; ++i) b[i] = g.guidPrefix.value[i];
+  for (int i = 0; i < 4; ++i) b[12 + i] = g.entityId.value[i];
+  return guid_text(b);
 }
 
 class WriterListener final : public dds::DataWriterListener {
@@ -119,7 +130,9 @@ class ReaderListener final : public dds::DataReaderListener {
   ReaderListener(const EventHandler& h, std::string topic) : h_(h), topic_(std::move(topic)) {}
   void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
     emit(h_, EventKind::kMatched, topic_,
-         matched_detail("reader", s.current_count, s.current_count_change), s.total_count);
+         matched_detail("reader", s.current_count, s.current_count_change), s.total_count,
+         s.current_count,
+         s.current_count_change > 0 ? writer_guid(s.last_publication_handle) : std::string());
   }
   void on_requested_deadline_missed(dds::DataReader*,
                                     const dds::RequestedDeadlineMissedStatus& s) override {
