@@ -28,6 +28,7 @@ void PlantNode::configure(const Scenario& s) {
        "failsafe.plant"}};
   command_timeout_steps_ =
       static_cast<long long>(s.failsafe.plant_command_timeout_periods) * div_.attitude;
+  motors_off_steps_ = std::llround(s.failsafe.plant_motors_off_after_s * s.rates.plant_hz);
   last_command_step_ = -1;
   max_gap_steps_ = 0;
   failsafe_ = {};
@@ -98,16 +99,17 @@ bool PlantNode::step(const node::StepContext& ctx, const node::Inbox& in, node::
     last_command_step_ = k;
   }
   const double t = ctx.t_s;
-  // The actuator watchdog, as an ESC's: no new command for the timeout, and the rotors stop
-  // (or the last command is held and reported). Not before the first command.
+  // The actuator watchdog, as an ESC's: no new command for the timeout holds the last one and
+  // reports it; a longer silence stops the rotors. Not before the first command.
   if (last_command_step_ >= 0 && (ctx.realtime || s_->failsafe.plant_in_lockstep)) {
     const long long gap = k - last_command_step_;
     max_gap_steps_ = std::max(max_gap_steps_, gap);
     FailsafeState want = FailsafeState::kNone;
-    if (gap > command_timeout_steps_) {
-      want =
-          s_->failsafe.plant_motors_off ? FailsafeState::kMotorsOff : FailsafeState::kCommandHold;
-      if (s_->failsafe.plant_motors_off) plant_->apply(Vec4::Zero());
+    if (motors_off_steps_ > 0 && gap > motors_off_steps_) {
+      want = FailsafeState::kMotorsOff;
+      plant_->apply(Vec4::Zero());
+    } else if (gap > command_timeout_steps_) {
+      want = FailsafeState::kCommandHold;
     }
     failsafe_.set(t, want);
   }

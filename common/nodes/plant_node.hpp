@@ -48,8 +48,8 @@ class PlantNode : public node::Node {
   long long fix_divisor_ = 1;
   std::uint64_t truth_seq_ = 0;
   // The actuator watchdog (failsafe.plant): steps since the last delivered RotorCommand.
-  bool watchdog_ = false;
   long long command_timeout_steps_ = 0;
+  long long motors_off_steps_ = 0;    // 0: never
   long long last_command_step_ = -1;  // -1: none yet (no watch before the first)
   long long max_gap_steps_ = 0;
   FailsafeLog failsafe_;

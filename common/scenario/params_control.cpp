@@ -134,24 +134,17 @@ const ParamSet<FailsafeConfig>& failsafe_plant_params() {
       {
           {"command_timeout_periods", &C::plant_command_timeout_periods, "",
            interval(1, false, 100000, false), "",
-           "no new RotorCommand for more command periods than this: the action below"},
+           "no new RotorCommand for more command periods than this: the last one is held and "
+           "reported (`command_hold`)"},
+          {"motors_off_after_s", &C::plant_motors_off_after_s, "s", ge(0), "",
+           "no new RotorCommand for this long: the rotors stop, as an ESC's without a signal "
+           "(0: never)"},
           {"in_lockstep",
            &C::plant_in_lockstep,
            "",
            {},
            "",
            "also in lockstep (off: a lockstep gap holds the last command, as the paper's runs)"},
-          {"action",
-           CustomField<C>{"`motors_off` \\| `hold`",
-                          [](const Value& v, C& f) {
-                            f.plant_motors_off = v.choice({"motors_off", "hold"}) == "motors_off";
-                          },
-                          [](const C&) { return std::string("`motors_off`"); }},
-           "",
-           {},
-           "",
-           "`motors_off`: the rotors stop, as an ESC does without a signal; `hold`: the last "
-           "command stays (reported only)"},
       }};
   return set;
 }

@@ -108,12 +108,13 @@ struct FailsafeConfig {
   // mixer, on a stale ThrustTorque: hover thrust, zero torque; optionally motors off later.
   double mixer_input_timeout_s = 0.02;    // 20 attitude periods
   double mixer_motors_off_after_s = 0.0;  // 0 = never (Crazyflie: 2 s)
-  // plant_sim, on no new RotorCommand for this many command periods (the actuator watchdog an
-  // ESC has): `plant_action`. Real time only unless plant_in_lockstep (the paper's lockstep
-  // holds the last command through an injected gap, as before).
+  // plant_sim's actuator watchdog, as an ESC's: no new RotorCommand for this many command
+  // periods holds the last command and reports it; for plant_motors_off_after_s, the rotors
+  // stop (0: never). Real time only unless plant_in_lockstep (the paper's lockstep holds the
+  // last command through an injected gap, as before).
   int plant_command_timeout_periods = 3;
+  double plant_motors_off_after_s = 0.1;
   bool plant_in_lockstep = false;
-  bool plant_motors_off = true;  // false: hold the last command (and report it)
   // position_control, on stale tracks: predict with the last velocity and grow the covariance
   // (CV process noise); older than this, the track is a worst-case obstacle and the vehicle holds.
   double track_hold_after_s = 0.5;

@@ -14,7 +14,7 @@ enum class FailsafeState : std::uint8_t {
   kMixerHover = 3,   // mixer: stale thrust/torque, hover thrust and zero torque
   kMotorsOff = 4,    // mixer: still stale, rotors stopped (when configured); plant_sim: no command
   kTrackHold = 5,    // position_control: a track older than its limit, hold position
-  kCommandHold = 6,  // plant_sim: no command, the last one held (failsafe.plant.action: hold)
+  kCommandHold = 6,  // plant_sim: no new command for its timeout, the last one held
 };
 const char* failsafe_name(FailsafeState s);
 

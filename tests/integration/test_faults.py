@@ -230,9 +230,9 @@ class CrashRestart(unittest.TestCase):
 
 class HungService(unittest.TestCase):
     """Real time, S1 off the path: the mixer is SIGSTOPped for 3.5 s (hung, not dead). The
-    plant's actuator watchdog stops the rotors once no command has come for 3 command periods
-    (failsafe.plant), the launcher reports the silent heartbeat with the PID, and nothing is left
-    running. The vehicle falls meanwhile, as one whose ESCs lost their signal: the flight may
+    plant's actuator watchdog holds the last command after 3 command periods and stops the rotors
+    after 0.1 s (failsafe.plant), the launcher reports the silent heartbeat with the PID, and
+    nothing is left running. The vehicle falls meanwhile, as one whose ESCs lost their signal: the flight may
     diverge after it, so its exit code may be 1."""
 
     def test_stopped_mixer_trips_the_actuator_watchdog_and_the_heartbeat_check(self):
@@ -251,8 +251,8 @@ class HungService(unittest.TestCase):
         m = json.loads((out / "metrics.json").read_text())
         plant = m["services"]["plant_sim"]["failsafe"]
         tr = plant["first_transitions"]
-        # The rotors stop about 2 s after ready and stay stopped for the 3.5 s (a loaded two-core
-        # machine can also delay the mixer past 3 ms for a step earlier on: those are short).
+        # The rotors stop about 2 s after ready and stay stopped for the 3.5 s (earlier short
+        # holds, a loaded two-core machine's stalls past 3 ms, do not stop them).
         long_off = [(a["t_s"], b["t_s"]) for a, b in zip(tr, tr[1:] + [{"t_s": 1e9}])
                     if a["to"] == "motors_off" and b["t_s"] - a["t_s"] > 3.0 and a["t_s"] < 3.0]
         self.assertEqual(len(long_off), 1, plant)  # (a diverged run ends with its rotors off)

@@ -64,6 +64,54 @@ TEST(PlantNode, AppliesTheDeliveredCommandOverTheNextStep) {
   EXPECT_GT(a.stage().state().velocity_m_s.z(), b.stage().state().velocity_m_s.z());
 }
 
+// The actuator watchdog (failsafe.plant): after 3 command periods without a RotorCommand the
+// last one is held and reported (command_hold); after motors_off_after_s the rotors stop; a new
+// command ends either. Off in lockstep unless in_lockstep; never before the first command.
+TEST(PlantNode, ActuatorWatchdogHoldsThenStopsTheRotors) {
+  const Scenario s =
+      s1({"failsafe.plant.in_lockstep=true", "failsafe.plant.motors_off_after_s=0.01"});
+  nodes::PlantNode plant;
+  plant.configure(s);
+  node::Outbox out;
+  msg::RotorCommand cmd{};
+  cmd.rotor_speed_rad_s = {800, 800, 800, 800};
+  node::Inbox with;
+  with.add(cmd);
+  const auto idle = [&](std::uint64_t from, std::uint64_t to) {
+    for (std::uint64_t k = from; k <= to; ++k) {
+      plant.step({k, 1e-3 * static_cast<double>(k), false, 0, 0}, node::Inbox{}, out);
+    }
+  };
+  idle(0, 2);
+  EXPECT_EQ(plant.failsafe_state(), FailsafeState::kNone);  // no command yet: no watch
+  plant.step({3, 0.003, false, 0, 0}, with, out);
+  idle(4, 6);
+  EXPECT_EQ(plant.failsafe_state(), FailsafeState::kNone);  // 3 periods: still in time
+  idle(7, 7);
+  EXPECT_EQ(plant.failsafe_state(), FailsafeState::kCommandHold);
+  EXPECT_EQ(plant.stage().rotor_speed()[0], 800.0);  // held
+  idle(8, 13);
+  EXPECT_EQ(plant.failsafe_state(), FailsafeState::kCommandHold);  // 10 ms: not yet
+  idle(14, 14);
+  EXPECT_EQ(plant.failsafe_state(), FailsafeState::kMotorsOff);
+  EXPECT_EQ(plant.stage().rotor_speed()[0], 0.0);
+  plant.step({15, 0.015, false, 0, 0}, with, out);
+  EXPECT_EQ(plant.failsafe_state(), FailsafeState::kNone);
+  EXPECT_EQ(plant.stage().rotor_speed()[0], 800.0);
+  EXPECT_EQ(plant.failsafe().activations(), 1);
+
+  // Lockstep without in_lockstep: the paper's runs hold the last command, unwatched.
+  const Scenario paper = s1();
+  nodes::PlantNode p;
+  p.configure(paper);
+  p.step({0, 0.0, false, 0, 0}, with, out);
+  for (std::uint64_t k = 1; k < 200; ++k) {
+    p.step({k, 1e-3 * static_cast<double>(k), false, 0, 0}, node::Inbox{}, out);
+  }
+  EXPECT_EQ(p.failsafe_state(), FailsafeState::kNone);
+  EXPECT_EQ(p.stage().rotor_speed()[0], 800.0);
+}
+
 TEST(PositionNode, DeclaresTracksOnlyWithObstaclesAndPublishesEachStep) {
   Scenario s = s1();
   nodes::PositionNode p;
