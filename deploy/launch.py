@@ -570,7 +570,17 @@ class Launcher:
                         into[reason] = into.get(reason, 0) + n
                 if "safety_filter" in stats:  # docs/safety_filter.md: at the top, as in-process
                     merged["safety_filter"] = stats["safety_filter"]
-        (self.out / "metrics.json").write_text(json.dumps(merged, indent=2) + "\n")
+        # Whole or not at all (a full disk leaves an earlier metrics.json as it was).
+        path = self.out / "metrics.json"
+        tmp = path.with_name(path.name + ".tmp")
+        try:
+            tmp.write_text(json.dumps(merged, indent=2) + "\n")
+            os.replace(tmp, path)
+        except OSError as e:
+            tmp.unlink(missing_ok=True)
+            self.say(f"cannot write {path}: {e.strerror}")
+            return False
+        return True
 
 
 def main(argv):
@@ -603,7 +613,8 @@ def main(argv):
             launcher.say("interrupted; stopping every service")
             rc = 130
         launcher.stop_all()
-        launcher.merge_metrics(rc)
+        if not launcher.merge_metrics(rc) and rc == 0:
+            rc = 2
     launcher.print_summary()
     launcher.say(f"done, exit code {rc}; outputs in {a.out}")
     return rc

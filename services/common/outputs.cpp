@@ -1,16 +1,20 @@
 #include "outputs.hpp"
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <stdexcept>
 
 namespace blf {
 
 TrajectoryCsv::TrajectoryCsv(const std::filesystem::path& file, const Scenario& s,
                              bool controller_columns)
-    : out_(file),
+    : file_(file),
+      out_(file),
       controller_columns_(controller_columns),
       filter_columns_(controller_columns && s.position_options.safety_filter.enabled) {
-  if (!out_) throw std::runtime_error("cannot write " + file.string());
+  if (!out_)
+    throw std::runtime_error("cannot write " + file.string() + ": " + std::strerror(errno));
   out_.precision(17);
   out_ << "t_s,px_m,py_m,pz_m,vx_m_s,vy_m_s,vz_m_s,roll_rad,pitch_rad,yaw_rad,"
           "wx_rad_s,wy_rad_s,wz_rad_s,rotor1_rad_s,rotor2_rad_s,rotor3_rad_s,rotor4_rad_s";
@@ -27,6 +31,33 @@ TrajectoryCsv::TrajectoryCsv(const std::filesystem::path& file, const Scenario& 
             "filter_fallback,filter_change_N,filter_min_barrier_m_s";
   }
   out_ << '\n';
+}
+
+void TrajectoryCsv::close() {
+  out_.flush();
+  out_.close();
+  if (!out_)
+    throw std::runtime_error("cannot write " + file_.string() + ": " + std::strerror(errno));
+}
+
+void write_file_atomically(const std::filesystem::path& file, const std::string& text) {
+  const std::filesystem::path tmp = file.string() + ".tmp";
+  errno = 0;
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.flush();
+    out.close();
+    if (!out) {
+      const int err = errno != 0 ? errno : EIO;
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw std::runtime_error("cannot write " + file.string() + ": " + std::strerror(err));
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, file, ec);
+  if (ec) throw std::runtime_error("cannot write " + file.string() + ": " + ec.message());
 }
 
 void TrajectoryCsv::write(const StepRecord& r) {
@@ -53,6 +84,8 @@ void TrajectoryCsv::write(const StepRecord& r) {
          << ',' << (f.min_barrier_m_s < 1e300 ? f.min_barrier_m_s : 0.0);
   }
   out_ << '\n';
+  if (!out_)
+    throw std::runtime_error("cannot write " + file_.string() + ": " + std::strerror(errno));
 }
 
 void print_summary(const RunMetrics& m, double wall_s) {

@@ -16,13 +16,21 @@ namespace blf {
 class TrajectoryCsv {
  public:
   TrajectoryCsv(const std::filesystem::path& file, const Scenario& s, bool controller_columns);
+  // Throws std::runtime_error naming the file once a write fails (a full disk).
   void write(const StepRecord& r);
+  // Flushes and closes; throws as write() does. What was written before stays.
+  void close();
 
  private:
+  std::filesystem::path file_;
   std::ofstream out_;
   bool controller_columns_;
   bool filter_columns_;  // the safety filter's command, when it is enabled
 };
+
+// Writes `text` to `file` whole or not at all: into FILE.tmp, then renamed over it, so a full
+// disk leaves an earlier FILE as it was. Throws std::runtime_error "cannot write FILE: why".
+void write_file_atomically(const std::filesystem::path& file, const std::string& text);
 
 // The human summary printed at the end of a run.
 void print_summary(const RunMetrics& m, double wall_time_s);

@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "node/flight.hpp"
+#include "outputs.hpp"
 
 namespace blf::svc {
 
@@ -301,7 +302,7 @@ void Service::write_stats(nlohmann::json stats) const {
   stats["mode"] = lockstep() ? "lockstep" : "realtime";
   stats["dds_events"] = events_->to_json();
   stats["unexpected_writers"] = events_->unexpected_writers();
-  std::ofstream(out_dir_ / (std::string(name()) + ".json")) << stats.dump(2) << '\n';
+  write_file_atomically(out_dir_ / (std::string(name()) + ".json"), stats.dump(2) + "\n");
 }
 
 }  // namespace blf::svc

@@ -92,7 +92,8 @@ int main(int argc, char** argv) {
       std::printf("safety filter: active %ld of %ld steps, fallback %ld, largest change %.2f N\n",
                   f.active_steps, f.steps, f.fallback_steps, f.max_change_N);
     }
-    std::ofstream(out / "metrics.json") << j.dump(2) << '\n';
+    csv.close();
+    blf::write_file_atomically(out / "metrics.json", j.dump(2) + "\n");
     blf::print_summary(m, wall);
     return m.diverged ? 1 : 0;
   } catch (const std::exception& e) {

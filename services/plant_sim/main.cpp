@@ -31,7 +31,8 @@ int main(int argc, char** argv) {
       j["state_to_rotor_command_latency_ms"] = stats["state_to_rotor_command_latency_ms"];
       j["steps_on_held_command"] = stats["steps_on_held_command"];
     }
-    std::ofstream(s.out_dir() / "plant_metrics.json") << j.dump(2) << '\n';
+    if (csv) csv->close();
+    write_file_atomically(s.out_dir() / "plant_metrics.json", j.dump(2) + "\n");
     print_summary(m, wall);
     return m.diverged ? 1 : 0;
   };

@@ -6,6 +6,7 @@ import json
 import os
 import pathlib
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -279,6 +280,25 @@ class LauncherFailures(unittest.TestCase):
                 self.assertIn(message, log)
                 self.assertNotIn("Traceback", log)
                 self.assertEqual(pids_started(log), [])
+
+    def test_full_disk_is_one_clear_error_and_keeps_what_was_written(self):
+        # A 64 KiB tmpfs in a private mount namespace (as root), seen by this command only.
+        if os.geteuid() != 0 or shutil.which("unshare") is None:
+            self.skipTest("needs root and unshare(1)")
+        with tempfile.TemporaryDirectory(prefix="blf_fulldisk_") as mnt:
+            script = (f"mount -t tmpfs -o size=64k tmpfs {mnt} && mkdir {mnt}/out && "
+                      f"echo '{{\"earlier\": true}}' > {mnt}/out/metrics.json && "
+                      f"{BIN / 'blf_inprocess'} {SCENARIOS / 's1_stationary.yaml'} "
+                      f"--out {mnt}/out --decimation 1 --set duration_s=20; echo rc=$?; "
+                      f"cat {mnt}/out/metrics.json; ls {mnt}/out")
+            r = subprocess.run(["unshare", "--mount", "--propagation", "private", "sh", "-c",
+                                script], capture_output=True, text=True, timeout=120)
+            out = r.stdout + r.stderr
+            self.assertIn("rc=2", out)
+            self.assertIn(f"cannot write {mnt}/out/trajectory.csv: No space left on device", out)
+            self.assertIn('{"earlier": true}', out)  # the earlier metrics.json is as it was
+            self.assertNotIn("metrics.json.tmp", out)
+            self.assertEqual(os.listdir(mnt), [])  # the mount never left the namespace
 
     def test_ctrl_c_stops_everything(self):
         with tempfile.TemporaryDirectory(prefix="blf_sigint_") as tmp:

@@ -89,16 +89,27 @@ class RogueWriters(unittest.TestCase):
         self.assertEqual(differ, 0, f"{differ} of {len(got)} rows differ from the in-process run")
 
     def test_an_impossible_goal_is_refused_and_the_flight_does_not_start(self):
-        # 100000 waypoints once crashed position_control. The goal is keyed by vehicle, kept
-        # last-only: a rogue writing it faster than once keeps the plant's out of the reader, so
-        # position_control never gets a goal it accepts. It says so and the flight does not start.
-        m, out, log = self.fly("lockstep", "fastdds", "--input-timeout", "4",
-                               rogues=[("NavigationGoal", "out_of_range")], expect_rc=4)
-        pc = (out / "position_control.log").read_text()
-        self.assertRegex(pc, r"waiting for the NavigationGoal: every one came was refused: "
-                             r'\{"NavigationGoal":\{"out_of_range":\d+\}\}')
-        self.assertNotIn("Segmentation", log)
-        self.assertEqual(m["services"].get("position_control", {}).get("published", 0), 0)
+        # 100000 waypoints once crashed position_control. Here it flies alone (--expect), so the
+        # rogue's goal is the only one on the domain: every sample is refused, and it says so
+        # when its wait for a goal runs out, with an exit code and no crash. (Beside the plant,
+        # which of the two goals a last-only reader keeps is a race; the refusal is the same.)
+        domain = fresh_domain()
+        rogue = subprocess.Popen([str(BIN / "blf_rogue"), "--vendor", "fastdds", "--domain",
+                                  str(domain), "--mode", "lockstep", "--topic", "NavigationGoal",
+                                  "--kind", "out_of_range", "--count", "5000", "--rate-hz", "500"],
+                                 env=dds_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 text=True)
+        self.addCleanup(self.end, rogue)
+        with tempfile.TemporaryDirectory(prefix="blf_rogue_goal_") as tmp:
+            r = subprocess.run([str(BIN / "position_control"), "--scenario", str(S1), "--mode",
+                                "lockstep", "--out", tmp, "--domain", str(domain), "--vendor",
+                                "fastdds", "--input-timeout", "3", "--expect", "position_control"],
+                               env=dds_env(), capture_output=True, text=True, timeout=60)
+        self.end(rogue)
+        log = r.stdout + r.stderr
+        self.assertGreater(r.returncode, 0, log)  # an error exit, not a signal
+        self.assertRegex(log, r"waiting for the NavigationGoal: every one came was refused: "
+                              r'\{"NavigationGoal":\{"out_of_range":\d+\}\}')
 
     def test_realtime_flight_stays_safe(self):
         m, out, log = self.fly("realtime", "cyclonedds", "--set", "duration_s=4",
