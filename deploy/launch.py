@@ -281,6 +281,9 @@ class Launcher:
         if r.returncode != 0:
             sys.stderr.write(r.stderr or r.stdout)
             sys.exit(2)
+        for line in (r.stdout + r.stderr).splitlines():  # valid, but likely not meant
+            if "[warning]" in line:
+                self.say(line.split("[warning] ", 1)[1])
         flight = next((line.split(":", 1)[1].strip().split(",")
                        for line in r.stdout.splitlines() if line.startswith("flight:")), None)
         if flight is None:

@@ -108,6 +108,54 @@ FixesConfig read_fixes(const Value& v) {
   return f;
 }
 
+// The largest latency a link's spec injects [s] (a normal one: mean + 4 sigma).
+double max_latency_s(const fault::FaultConfig& f, const std::string& topic,
+                     const std::string& reader) {
+  const fault::LinkFaultSpec* l = fault::find_link(f, topic, reader);
+  if (l == nullptr) return 0.0;
+  const fault::LatencySpec& x = l->latency;
+  switch (x.kind) {
+    case fault::LatencySpec::Kind::kFixed:
+      return x.fixed_s;
+    case fault::LatencySpec::Kind::kUniform:
+      return x.max_s;
+    case fault::LatencySpec::Kind::kNormal:
+      return std::max(x.floor_s, x.mean_s + 4.0 * x.stddev_s);
+    case fault::LatencySpec::Kind::kNone:
+      break;
+  }
+  return 0.0;
+}
+
+// A consumer judges an input by the age of the state it derives from (docs/faults.md), so the
+// latency injected on every link upstream counts against its timeout. At or above it, the
+// failsafe takes commands that are in time for stale ones.
+void warn_latency_past_timeouts(Scenario& s) {
+  const fault::FaultConfig& f = s.faults;
+  const auto ms = [](double x) { return format_number(1e3 * x) + " ms"; };
+  const bool est = s.estimator.enabled;
+  const double sensed = est ? max_latency_s(f, "SensorReadings", "state_estimator") : 0.0;
+  const char* state_topic = est ? "StateEstimate" : "VehicleState";
+  const double to_attitude = sensed + max_latency_s(f, state_topic, "attitude_control");
+  const double to_mixer = to_attitude + max_latency_s(f, "ThrustTorque", "mixer");
+  if (to_mixer > 0.0 && to_mixer >= s.failsafe.mixer_input_timeout_s) {
+    s.warnings.push_back("failsafe.mixer.input_timeout_s: " + ms(s.failsafe.mixer_input_timeout_s) +
+                         " is not above the latency faults.links put on the chain to the mixer (" +
+                         ms(to_mixer) + "): the mixer will hover on commands that are in time");
+  }
+  const double to_setpoint = sensed + max_latency_s(f, state_topic, "position_control") +
+                             max_latency_s(f, "AttitudeSetpoint", "attitude_control") +
+                             1.0 / s.rates.position_hz;
+  if (to_setpoint - 1.0 / s.rates.position_hz > 0.0 &&
+      to_setpoint >= s.failsafe.attitude_setpoint_timeout_s) {
+    s.warnings.push_back(
+        "failsafe.attitude.setpoint_timeout_s: " + ms(s.failsafe.attitude_setpoint_timeout_s) +
+        " is not above the latency faults.links put on the chain to the attitude "
+        "setpoint, with one position period (" +
+        ms(to_setpoint) + "): attitude_control will level on setpoints in time");
+  }
+}
+
 Scenario build(const YAML::Node& doc, const std::string& origin) {
   Scenario s;
   const Map root =
@@ -213,6 +261,7 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
     }
   }
   if (auto out = root.find("output")) read_declared(*out, output_params(), s.output);
+  warn_latency_past_timeouts(s);
   return s;
 }
 

@@ -189,6 +189,8 @@ struct OutputConfig {
 struct Scenario {
   std::string name;
   std::filesystem::path source_file;
+  // Valid but likely not meant: "<dotted.key>: <why>", for the tools to print at start.
+  std::vector<std::string> warnings;
   double duration_s = 60.0;
   std::uint64_t seed = 1;
   LoopRates rates;

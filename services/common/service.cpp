@@ -131,6 +131,7 @@ Service::Service(const std::string& node_name, int argc, char** argv,
       }
     }
     scenario_ = load_scenario(scenario_file, overrides);
+    for (const std::string& w : scenario_.warnings) spdlog::warn("{}: {}", scenario_file, w);
     if (expect.empty()) {
       expected_ = node::flight_nodes(topo, scenario_);
     } else {

@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   }
   spdlog::info("scenario {} ({}), {} s, output {}", scenario.name, scenario_file,
                scenario.duration_s, out.string());
+  for (const std::string& w : scenario.warnings) spdlog::warn("{}: {}", scenario_file, w);
 
   try {
     blf::TrajectoryCsv csv(out / "trajectory.csv", scenario, true);

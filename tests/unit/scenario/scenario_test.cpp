@@ -433,6 +433,25 @@ TEST(ScenarioErrors, RateMustDividePlantRate) {
   EXPECT_NO_THROW(load_scenario(kS1, {"rates.plant_hz=2000", "rates.perception_hz=40"}));
 }
 
+// Valid, but a timeout at or below the latency injected upstream fires on inputs in time: the
+// real-vehicle files' 50 ms mixer timeout once was the default 20 ms (docs/real_vehicle.md).
+TEST(ScenarioWarnings, LatencyPastAFailsafeTimeoutIsNamed) {
+  const std::string rv = std::string(BLF_SCENARIO_DIR) + "/s1_real_vehicle.yaml";
+  EXPECT_TRUE(load_scenario(rv).warnings.empty());
+  EXPECT_TRUE(load_scenario(kS1).warnings.empty());
+  const Scenario low = load_scenario(rv, {"failsafe.mixer.input_timeout_s=0.02"});
+  ASSERT_EQ(low.warnings.size(), 1u);
+  EXPECT_EQ(low.warnings[0],
+            "failsafe.mixer.input_timeout_s: 20 ms is not above the latency faults.links put on "
+            "the chain to the mixer (21 ms): the mixer will hover on commands that are in time");
+  const Scenario setpoint =
+      load_scenario(kS1, {"faults.links=[{topic: AttitudeSetpoint, latency_ms: 48}]"});
+  ASSERT_EQ(setpoint.warnings.size(), 1u);
+  EXPECT_NE(setpoint.warnings[0].find("failsafe.attitude.setpoint_timeout_s: 50 ms"),
+            std::string::npos)
+      << setpoint.warnings[0];
+}
+
 TEST(ScenarioErrors, ChanceConstraintNeedsSemiAxes) {
   EXPECT_EQ(s1_error({"chance_constraint.enabled=true"}),
             "obstacles[0].semi_axes_m: required when chance_constraint.enabled is true");
