@@ -135,28 +135,22 @@ def parse_args(argv):
         if svc not in a.services:
             p.error(f"--kill {item}: unknown service {svc}")
         a.kills.append((svc, float(secs)))
-    a.restarts = []
-    for item in a.restart:
+
+    def timed(opt, item, third, third_ok, third_range):
+        """SERVICE:AT:THIRD of --restart and --stop, checked; [service, at, third]."""
         parts = item.split(":")
         try:
-            svc, at, gap = parts[0], float(parts[1]), float(parts[2])
+            svc, at, x = parts[0], float(parts[1]), float(parts[2])
         except (IndexError, ValueError):
-            p.error(f"--restart {item}: expected SERVICE:AT:GAP (seconds)")
-        if svc not in RESTARTABLE or at < 0 or gap < 0:
-            p.error(f"--restart {item}: SERVICE is one of {', '.join(RESTARTABLE)}, "
-                    "AT and GAP are >= 0")
-        a.restarts.append([svc, at, gap])
-    a.stops = []
-    for item in a.stop:
-        parts = item.split(":")
-        try:
-            svc, at, span = parts[0], float(parts[1]), float(parts[2])
-        except (IndexError, ValueError):
-            p.error(f"--stop {item}: expected SERVICE:AT:FOR (seconds)")
-        if svc not in RESTARTABLE or at < 0 or not 0 < span <= 60:
-            p.error(f"--stop {item}: SERVICE is one of {', '.join(RESTARTABLE)}, AT >= 0 and "
-                    "0 < FOR <= 60")
-        a.stops.append([svc, at, span, "running"])
+            p.error(f"{opt} {item}: expected SERVICE:AT:{third} (seconds)")
+        if svc not in RESTARTABLE or at < 0 or not third_ok(x):
+            p.error(f"{opt} {item}: SERVICE is one of {', '.join(RESTARTABLE)}, AT >= 0 and "
+                    f"{third_range}")
+        return [svc, at, x]
+    a.restarts = [timed("--restart", item, "GAP", lambda x: x >= 0, "GAP >= 0")
+                  for item in a.restart]
+    a.stops = [timed("--stop", item, "FOR", lambda x: 0 < x <= 60, "0 < FOR <= 60") + ["running"]
+               for item in a.stop]
     if a.stops and a.mode != "realtime":
         p.error("--stop needs --mode realtime (in lockstep a stopped service stops time)")
     if a.restarts and a.mode != "realtime":

@@ -32,7 +32,7 @@ class Verdict {
     if (r_ == Rejection::kNone && !ok) r_ = Rejection::kOutOfRange;
     return *this;
   }
-  Verdict& stamp(const msg::Provenance& p, const InputLimits&) {
+  Verdict& stamp(const msg::Provenance& p) {
     finite(std::isfinite(p.sim_time_s));
     if (r_ == Rejection::kNone && p.sim_time_s < 0.0) r_ = Rejection::kStampWindow;
     return *this;
@@ -87,14 +87,14 @@ InputLimits input_limits(const Scenario& s) {
 
 Rejection check_content(const msg::VehicleState& m, const InputLimits& l) {
   Verdict v;
-  v.stamp(m.stamp, l).finite(finite(m.position_m) && finite(m.velocity_m_s));
+  v.stamp(m.stamp).finite(finite(m.position_m) && finite(m.velocity_m_s));
   v.euler(m.euler_rad).finite(finite(m.body_rate_rad_s)).rotors(m.rotor_speed_rad_s, l);
   return v.result();
 }
 
 Rejection check_content(const msg::SensorReadings& m, const InputLimits& l) {
   Verdict v;
-  v.stamp(m.stamp, l).finite(finite(m.gyro_rad_s) && finite(m.accel_m_s2));
+  v.stamp(m.stamp).finite(finite(m.gyro_rad_s) && finite(m.accel_m_s2));
   if (m.has_fix) v.finite(finite(m.position_m) && finite(m.velocity_m_s)).euler(m.euler_rad);
   v.rotors(m.rotor_speed_rad_s, l);
   return v.result();
@@ -102,22 +102,22 @@ Rejection check_content(const msg::SensorReadings& m, const InputLimits& l) {
 
 Rejection check_content(const msg::StateEstimate& m, const InputLimits& l) {
   Verdict v;
-  v.stamp(m.stamp, l).finite(finite(m.position_m) && finite(m.velocity_m_s));
+  v.stamp(m.stamp).finite(finite(m.position_m) && finite(m.velocity_m_s));
   v.euler(m.euler_rad).finite(finite(m.body_rate_rad_s) && finite(m.gyro_bias_rad_s));
   v.rotors(m.rotor_speed_rad_s, l).finite(std::isfinite(m.position_stddev_m));
   v.range(m.position_stddev_m >= 0.0);
   return v.result();
 }
 
-Rejection check_content(const msg::ObstacleTruth& m, const InputLimits& l) {
+Rejection check_content(const msg::ObstacleTruth& m, const InputLimits&) {
   Verdict v;
-  v.stamp(m.stamp, l).finite(finite(m.position_m) && finite(m.velocity_m_s));
+  v.stamp(m.stamp).finite(finite(m.position_m) && finite(m.velocity_m_s));
   return v.result();
 }
 
-Rejection check_content(const msg::ObstacleTrack& m, const InputLimits& l) {
+Rejection check_content(const msg::ObstacleTrack& m, const InputLimits&) {
   Verdict v;
-  v.stamp(m.stamp, l).finite(finite(m.position_m) && finite(m.velocity_m_s));
+  v.stamp(m.stamp).finite(finite(m.position_m) && finite(m.velocity_m_s));
   v.covariance(m.position_cov_m2).covariance(m.velocity_cov_m2_s2);
   v.covariance(m.vehicle_position_cov_m2);
   return v.result();
@@ -133,35 +133,35 @@ Rejection check_content(const msg::NavigationGoal& m, const InputLimits&) {
   return v.result();
 }
 
-Rejection check_content(const msg::AttitudeSetpoint& m, const InputLimits& l) {
+Rejection check_content(const msg::AttitudeSetpoint& m, const InputLimits&) {
   Verdict v;
-  v.stamp(m.stamp, l).finite(std::isfinite(m.thrust_N) && finite(m.force_N));
+  v.stamp(m.stamp).finite(std::isfinite(m.thrust_N) && finite(m.force_N));
   v.euler(m.euler_rad).range(m.thrust_N >= 0.0);
   return v.result();
 }
 
-Rejection check_content(const msg::ThrustTorque& m, const InputLimits& l) {
+Rejection check_content(const msg::ThrustTorque& m, const InputLimits&) {
   Verdict v;
-  v.stamp(m.stamp, l).finite(std::isfinite(m.thrust_N) && finite(m.torque_N_m));
+  v.stamp(m.stamp).finite(std::isfinite(m.thrust_N) && finite(m.torque_N_m));
   v.range(m.thrust_N >= 0.0);
   return v.result();
 }
 
 Rejection check_content(const msg::RotorCommand& m, const InputLimits& l) {
   Verdict v;
-  v.stamp(m.stamp, l).rotors(m.rotor_speed_rad_s, l);
+  v.stamp(m.stamp).rotors(m.rotor_speed_rad_s, l);
   return v.result();
 }
 
-Rejection check_content(const msg::ControllerDiagnostics& m, const InputLimits& l) {
+Rejection check_content(const msg::ControllerDiagnostics& m, const InputLimits&) {
   Verdict v;
-  v.stamp(m.stamp, l).range(m.obstacle_count <= m.distance_ratio.size());
+  v.stamp(m.stamp).range(m.obstacle_count <= m.distance_ratio.size());
   return v.result();
 }
 
-Rejection check_content(const msg::BarrierClearance& m, const InputLimits& l) {
+Rejection check_content(const msg::BarrierClearance& m, const InputLimits&) {
   Verdict v;
-  v.stamp(m.stamp, l).finite(std::isfinite(m.clearance_m));
+  v.stamp(m.stamp).finite(std::isfinite(m.clearance_m));
   return v.result();
 }
 

@@ -25,16 +25,17 @@ enum class Rejection : std::uint8_t {
 inline constexpr std::size_t kRejectionKinds = 5;
 std::string_view rejection_name(Rejection r);  // "not_finite", ...
 
+inline constexpr double kRotorSpeedCap_rad_s = 1e5;  // ~10^6 rpm: no rotor spins faster
+
 struct InputLimits {
   double plant_hz = 1000.0;
   // |omega| bound [rad/s]: the vehicle's omega_max when it has one, else kRotorSpeedCap_rad_s.
-  double rotor_speed_max_rad_s = 1e5;
+  double rotor_speed_max_rad_s = kRotorSpeedCap_rad_s;
   // How far ahead of the reader's own step a stamp may be [s]; also the step a rogue can jump.
   double stamp_window_s = 1.0;
   // The run's last step: no stamp lies beyond it (and the window), whoever the reader is.
   long long run_steps = 1LL << 40;
 };
-inline constexpr double kRotorSpeedCap_rad_s = 1e5;  // ~10^6 rpm: no rotor spins faster
 InputLimits input_limits(const Scenario& s);
 
 // The content of one sample: finiteness and ranges (a stamp's time of origin is >= 0).

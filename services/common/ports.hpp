@@ -86,7 +86,7 @@ class TypedInputPort : public InputPort {
       if (instance < 0) return true;  // an obstacle this scenario does not have
       // `step`: the step being assembled (lockstep), or the latest the run can be at (real
       // time; -1: unknown, node/input_check.hpp).
-      if (links.accept(m, static_cast<long long>(step)) != node::Rejection::kNone) {
+      if (links.accept(m, step) != node::Rejection::kNone) {
         return true;  // dropped and counted
       }
       if (lockstep && !spec().per_obstacle && static_cast<long long>(m.stamp.sim_step) > step) {
