@@ -326,7 +326,7 @@ int main(int argc, char** argv) {
   const int64_t t0 = runtime::monotonic_ns();  // match times count from participant creation
   try {
     auto p = bus::make_participant(
-        o.vendor, {o.domain, "blf_bus_latency_" + o.role}, [](const bus::Event& e) {
+        o.vendor, {o.domain, "blf_bus_latency_" + o.role, {}}, [](const bus::Event& e) {
           if (e.kind == bus::EventKind::kIncompatibleQos) {
             std::fprintf(stderr, "%s: incompatible QoS: %s\n", e.topic.c_str(), e.detail.c_str());
           }

@@ -196,11 +196,12 @@ int main(int argc, char** argv) {
   runtime::install_stop_handlers();
   const int64_t t0 = runtime::monotonic_ns();
   try {
-    auto p = bus::make_participant(o.vendor, {o.domain, "blf_rec_load"}, [](const bus::Event& e) {
-      if (e.kind == bus::EventKind::kIncompatibleQos) {
-        std::fprintf(stderr, "%s: incompatible QoS: %s\n", e.topic.c_str(), e.detail.c_str());
-      }
-    });
+    auto p =
+        bus::make_participant(o.vendor, {o.domain, "blf_rec_load", {}}, [](const bus::Event& e) {
+          if (e.kind == bus::EventKind::kIncompatibleQos) {
+            std::fprintf(stderr, "%s: incompatible QoS: %s\n", e.topic.c_str(), e.detail.c_str());
+          }
+        });
     return run(o, *p, t0);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "blf_rec_load: %s\n", e.what());

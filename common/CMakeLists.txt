@@ -59,6 +59,16 @@ add_library(blf_bus_cyclonedds STATIC bus/cyclonedds/participant.cpp
 target_include_directories(blf_bus_cyclonedds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(blf_bus_cyclonedds SYSTEM PRIVATE ${BLF_GEN}/cyclone)
 target_link_libraries(blf_bus_cyclonedds PUBLIC blf_msgs PRIVATE CycloneDDS::ddsc blf_warnings)
+# Cyclone's DDS-Security plugins are loaded by full path (docs/security.md): Debian puts them in
+# a folder of their own, outside libddsc's RUNPATH.
+find_library(BLF_CYCLONE_SECURITY_AUTH dds_security_auth
+             PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/libddsc0debian NO_DEFAULT_PATH)
+if(NOT BLF_CYCLONE_SECURITY_AUTH)
+  message(FATAL_ERROR "Cyclone DDS security plugins not found (Debian package libddsc0debian)")
+endif()
+get_filename_component(BLF_CYCLONE_SECURITY_DIR ${BLF_CYCLONE_SECURITY_AUTH} DIRECTORY)
+target_compile_definitions(blf_bus_cyclonedds
+                           PRIVATE BLF_CYCLONE_SECURITY_DIR="${BLF_CYCLONE_SECURITY_DIR}")
 add_dependencies(blf_bus_cyclonedds blf_msgs_cyclone)
 
 add_library(blf_bus bus/bus.cpp bus/qos.cpp)

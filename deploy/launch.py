@@ -87,6 +87,11 @@ def parse_args(argv):
     p.add_argument("--recorder-opt", action="append", default=[], metavar="OPT",
                    help="option passed to the recorder as is (repeatable; implies --record), "
                         "e.g. --recorder-opt=--compression=none --recorder-opt=--flush-ms=500")
+    p.add_argument("--secure", nargs="?", const=str(ROOT / "out" / "keystore"), default=None,
+                   metavar="KEYSTORE",
+                   help="DDS-Security: each service authenticates with its own enclave of "
+                        "KEYSTORE (default out/keystore, made by deploy/keystore.sh if missing); "
+                        "docs/security.md")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     a = p.parse_args(argv)
     # As the services' loader does (common/scenario/scenario.cpp): a regular file of at most
@@ -151,6 +156,8 @@ def parse_args(argv):
                   for item in a.restart]
     a.stops = [timed("--stop", item, "FOR", lambda x: 0 < x <= 60, "0 < FOR <= 60") + ["running"]
                for item in a.stop]
+    if a.secure is not None and len(set(a.vendors.values())) > 1:
+        p.error("--secure with services on both vendors: " + MIXED_SECURE_REASON)
     if a.stops and a.mode != "realtime":
         p.error("--stop needs --mode realtime (in lockstep a stopped service stops time)")
     if a.restarts and a.mode != "realtime":
@@ -161,6 +168,10 @@ def parse_args(argv):
 
 
 RESTARTABLE = [n for n in SERVICES if n != CLOCK]  # every service but the clock
+# Measured (docs/security.md, tests/integration/test_security.py): Fast DDS 2.9.1 and Cyclone DDS
+# 0.10.2 do not complete the DDS-Security handshake with each other.
+MIXED_SECURE_REASON = ("Fast DDS 2.9 and Cyclone DDS 0.10 do not authenticate each other "
+                       "(docs/security.md, Mixed vendors); fly secure on one vendor")
 HEARTBEAT_SILENCE_S = 3.0  # ServiceStatus beats at 1 Hz: three missed beats
 
 
@@ -200,6 +211,7 @@ class Launcher:
         self.bin = pathlib.Path(args.bin_dir)
         self.out = pathlib.Path(args.out)
         self.env = dds_environment()
+        self.keystore = pathlib.Path(args.secure).resolve() if args.secure is not None else None
         self.status = {}  # service -> its latest ServiceStatus (a dict, from blf_status)
         # Only this flight's statuses count: another flight on the domain has another digest.
         self.digest = scenario_digest(args.scenario, args.set)
@@ -220,7 +232,8 @@ class Launcher:
         for vendor in sorted(set(self.a.vendors[n] for n in self.a.services)):
             mon = subprocess.Popen(
                 [str(exe), "--domain", str(self.a.domain), "--vendor", vendor],
-                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=self.env, text=True,
+                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=self.env_of("blf_status"),
+                text=True,
                 preexec_fn=die_with_parent)
             self.monitors.append(mon)
             started = threading.Event()
@@ -319,7 +332,28 @@ class Launcher:
         self.logs[name] = log
         self.procs[name] = subprocess.Popen(
             self.common_args(name) + (["--join"] if join else []), stdout=log,
-            stderr=subprocess.STDOUT, env=self.env, preexec_fn=die_with_parent)
+            stderr=subprocess.STDOUT, env=self.env_of(name), preexec_fn=die_with_parent)
+
+    def env_of(self, name):
+        """The environment of a child: with --secure, its own enclave of the keystore."""
+        if self.keystore is None:
+            return self.env
+        return dict(self.env, BLF_SECURITY_ENCLAVE=str(self.keystore / "enclaves" / name))
+
+    def make_keystore(self):
+        """--secure: the keystore, made by deploy/keystore.sh when it does not exist yet; an
+        enclave missing for one of this flight's services is an error before anything starts."""
+        if not self.keystore.exists():
+            self.say(f"making the keystore {self.keystore} (deploy/keystore.sh)")
+            r = subprocess.run([str(ROOT / "deploy" / "keystore.sh"), str(self.keystore)],
+                               capture_output=True, text=True, preexec_fn=die_with_parent)
+            if r.returncode != 0:
+                sys.stderr.write(r.stderr)
+                sys.exit(2)
+        for name in self.a.services + ["blf_status"]:
+            if not (self.keystore / "enclaves" / name / "permissions.p7s").is_file():
+                sys.exit(f"launch: --secure {self.keystore}: no enclave for {name} "
+                         f"(make the keystore again with deploy/keystore.sh --force)")
 
     def say(self, text):
         print(f"launch: {text}", flush=True)
@@ -546,6 +580,10 @@ class Launcher:
             merged = json.loads(plant.read_text())
         merged["deployment"] = {"mode": self.a.mode, "vendors": self.a.vendors,
                                 "launcher_exit_code": rc, "lost": self.lost}
+        # docs/security.md: remote participants each service's DDS-Security refused. Fast DDS
+        # reports them; Cyclone DDS 0.10 has no such status (None).
+        merged["security"] = {"keystore": str(self.keystore) if self.keystore else None,
+                              "refused_participants": {}}
         merged["services"] = {}
         merged["faults"] = {}
         merged["failsafe_activations"] = 0
@@ -565,6 +603,10 @@ class Launcher:
                     into = merged["rejected_samples"].setdefault(topic, {})
                     for reason, n in reasons.items():
                         into[reason] = into.get(reason, 0) + n
+                if self.keystore is not None:
+                    merged["security"]["refused_participants"][name] = (
+                        stats.get("dds_events", {}).get("security_refused", {})
+                        .get("(participant)", 0) if stats.get("vendor") == "fastdds" else None)
                 if "safety_filter" in stats:  # docs/safety_filter.md: at the top, as in-process
                     merged["safety_filter"] = stats["safety_filter"]
         # Whole or not at all (a full disk leaves an earlier metrics.json as it was).
@@ -589,6 +631,8 @@ def main(argv):
         (pathlib.Path(a.out) / stale).unlink(missing_ok=True)
     launcher = Launcher(a)
     launcher.validate()
+    if launcher.keystore is not None:
+        launcher.make_keystore()
 
     def on_signal(signum, _frame):
         launcher.interrupted = True

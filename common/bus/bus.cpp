@@ -1,6 +1,8 @@
 #include "bus/bus.hpp"
 
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 
 #include "bus/cyclonedds/participant.hpp"
 #include "bus/fastdds/participant.hpp"
@@ -55,14 +57,40 @@ const char* event_name(EventKind k) {
       return "matched";
     case EventKind::kTypeMismatch:
       return "type_mismatch";
+    case EventKind::kSecurityRefused:
+      return "security_refused";
   }
   return "unknown";
 }
 
+SecurityEnclave load_enclave(const std::string& dir) {
+  std::error_code ec;
+  const std::filesystem::path d = std::filesystem::absolute(dir, ec);
+  if (ec || !std::filesystem::is_directory(d, ec))
+    throw BusError("security: enclave '" + dir + "' is not a folder (make one with " +
+                   "deploy/keystore.sh)");
+  const auto file = [&](const char* name) {
+    const std::string f = (d / name).string();
+    if (!std::filesystem::is_regular_file(f, ec) || !std::ifstream(f))
+      throw BusError("security: enclave '" + dir + "' has no readable " + name);
+    return f;
+  };
+  return {d.string(),
+          file("identity_ca.cert.pem"),
+          file("cert.pem"),
+          file("key.pem"),
+          file("permissions_ca.cert.pem"),
+          file("governance.p7s"),
+          file("permissions.p7s")};
+}
+
 std::unique_ptr<Participant> make_participant(Vendor vendor, const ParticipantOptions& options,
                                               EventHandler on_event) {
-  if (vendor == Vendor::kFastDds) return make_fastdds_participant(options, std::move(on_event));
-  return make_cyclonedds_participant(options, std::move(on_event));
+  ParticipantOptions o = options;
+  if (const char* env = std::getenv(kEnclaveVar); !o.security && env != nullptr && *env != '\0')
+    o.security = load_enclave(env);
+  if (vendor == Vendor::kFastDds) return make_fastdds_participant(o, std::move(on_event));
+  return make_cyclonedds_participant(o, std::move(on_event));
 }
 
 }  // namespace blf::bus

@@ -42,8 +42,9 @@ enum class EventKind {
   kLivelinessLost,         // this writer failed its liveliness
   kSampleLost,
   kSampleRejected,
-  kMatched,       // an endpoint matched or unmatched (informational)
-  kTypeMismatch,  // a remote endpoint uses one of our topic names with another type name
+  kMatched,          // an endpoint matched or unmatched (informational)
+  kTypeMismatch,     // a remote endpoint uses one of our topic names with another type name
+  kSecurityRefused,  // DDS-Security refused a remote participant (authentication or access)
 };
 const char* event_name(EventKind k);
 
@@ -84,9 +85,24 @@ class RawReader {
   virtual int matched_writers() const = 0;
 };
 
+// DDS-Security (docs/security.md): the files of one enclave of a keystore made by
+// deploy/keystore.sh, as absolute paths. Both vendors use the builtin PKI-DH authentication,
+// access control from the signed governance and permissions, and AES-GCM-GMAC.
+struct SecurityEnclave {
+  std::string dir;                                      // KEYSTORE/enclaves/<name>
+  std::string identity_ca, certificate, private_key;    // authentication
+  std::string permissions_ca, governance, permissions;  // access control (signed .p7s)
+};
+// The enclave in folder `dir`; throws BusError naming the first file missing or unreadable.
+SecurityEnclave load_enclave(const std::string& dir);
+// The environment variable that names a service's enclave folder; the launcher sets it.
+inline constexpr const char* kEnclaveVar = "BLF_SECURITY_ENCLAVE";
+
 struct ParticipantOptions {
   int domain_id = 0;
   std::string name;  // participant name, e.g. the service name
+  // Secure when set. make_participant fills it from $BLF_SECURITY_ENCLAVE when that is set.
+  std::optional<SecurityEnclave> security;
 };
 
 // A participant reports kTypeMismatch once per remote endpoint (and local type) that uses a
@@ -98,6 +114,7 @@ struct CdrSample {
   std::vector<std::uint8_t> bytes;
   std::int64_t source_time_ns = 0;     // the writer's source timestamp (CLOCK_REALTIME) [ns]
   std::int64_t reception_time_ns = 0;  // CLOCK_REALTIME when taken by this reader [ns]
+  std::uint8_t writer_guid[16] = {};   // the DataWriter that wrote it (guid_text for display)
 };
 
 // Recording: takes samples as raw CDR, and also decodes them into the topic's blf::msg struct
@@ -141,7 +158,8 @@ class Participant {
 };
 
 // Creates a participant of the given vendor pinned to loopback by its shipped configuration
-// (deploy/dds/). Throws BusError if that configuration is missing or did not take effect.
+// (deploy/dds/). Throws BusError if that configuration is missing or did not take effect, or if
+// the security files (options.security, else $BLF_SECURITY_ENCLAVE) are missing or refused.
 std::unique_ptr<Participant> make_participant(Vendor vendor, const ParticipantOptions& options,
                                               EventHandler on_event);
 

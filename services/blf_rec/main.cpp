@@ -97,7 +97,8 @@ int replay(const ReplayOptions& o) {
     }
     selected_channels[id] = ch.topic;
   }
-  auto p = bus::make_participant(*vendor, {o.domain, "blf_rec replay"}, [](const bus::Event&) {});
+  auto p =
+      bus::make_participant(*vendor, {o.domain, "blf_rec replay", {}}, [](const bus::Event&) {});
   std::map<std::uint16_t, std::pair<std::unique_ptr<bus::RawCdrWriter>, std::string>> writers;
   for (const auto& [id, topic] : selected_channels) {
     writers[id] = {p->make_cdr_writer(ids[topic], bus::qos_for(ids[topic], mode, {})),
@@ -125,7 +126,7 @@ int replay(const ReplayOptions& o) {
   std::set<std::string> not_ready = split(o.wait_ready);
   auto wait_ready = [&] {
     // Its own participant: the replayed ServiceStatus goes out through a raw writer on `p`.
-    auto sp = bus::make_participant(*vendor, {o.domain, "blf_rec replay status"},
+    auto sp = bus::make_participant(*vendor, {o.domain, "blf_rec replay status", {}},
                                     [](const bus::Event&) {});
     bus::Reader<msg::ServiceStatus> status(*sp,
                                            bus::qos_for(bus::TopicId::kServiceStatus, mode, {}));

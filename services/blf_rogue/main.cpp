@@ -2,7 +2,9 @@
 // domain as any process on the machine could and writes bad samples of one topic: NaN values,
 // values out of range, stamps far in the future, or a NavigationGoal with an impossible count.
 // Bounded: it writes --count samples at --rate-hz after --start-after-s, then exits. Loopback
-// only, as every participant of the project (deploy/dds/).
+// only, as every participant of the project (deploy/dds/). With $BLF_SECURITY_ENCLAVE set it
+// presents that enclave's identity (docs/security.md): a writer its permissions do not allow is
+// refused, and it says so on stdout and exits 3.
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
@@ -103,7 +105,7 @@ int main(int argc, char** argv) {
   }
   try {
     runtime::install_stop_handlers();
-    auto p = bus::make_participant(*vendor, {domain, "blf_rogue"}, [](const bus::Event&) {});
+    auto p = bus::make_participant(*vendor, {domain, "blf_rogue", {}}, [](const bus::Event&) {});
     int rc = -1;
     for (std::size_t t = 0; t < bus::kTopicCount; ++t) {
       const auto id = static_cast<bus::TopicId>(t);
@@ -121,6 +123,10 @@ int main(int argc, char** argv) {
       return 2;
     }
     return rc;
+  } catch (const bus::BusError& e) {
+    std::printf("{\"rogue\": \"%s\", \"refused\": \"%s\"}\n", topic.c_str(), e.what());
+    std::fprintf(stderr, "blf_rogue: %s\n", e.what());
+    return 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "blf_rogue: %s\n", e.what());
     return 1;

@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
   }
   try {
     runtime::install_stop_handlers();
-    auto p = bus::make_participant(*vendor, {domain, "blf_status"}, [](const bus::Event&) {});
+    auto p = bus::make_participant(*vendor, {domain, "blf_status", {}}, [](const bus::Event&) {});
     // Every sample, not the last per service: a reader of depth 1 can miss a short-lived state
     // (ready -> running within one poll), and across vendors instances may not be told apart.
     bus::QosProfile q = bus::qos_for(bus::TopicId::kServiceStatus, bus::TimingMode::kLockstep, {});

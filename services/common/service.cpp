@@ -184,7 +184,7 @@ Service::Service(const std::string& node_name, int argc, char** argv,
     out_dir_ = out;
     std::filesystem::create_directories(out_dir_);
     events_ = std::make_unique<EventCounters>(name());
-    participant_ = bus::make_participant(vendor_, {domain_id_, name()},
+    participant_ = bus::make_participant(vendor_, {domain_id_, name(), {}},
                                          [this](const bus::Event& e) { events_->on_event(e); });
     status_writer_ = writer<msg::ServiceStatus>();
     status_reader_ = reader<msg::ServiceStatus>();

@@ -5,7 +5,9 @@
 // It flushes (closes the open chunk and fflush-es) every --flush-ms, so a SIGKILL loses at most
 // the samples of the last --flush-ms; `blf_rec recover` rebuilds a readable file from the rest.
 // It fsyncs only at close: a crash of the whole machine can lose more.
-// Per topic it counts what it received against the writers' sequence numbers and reports gaps.
+// Per topic and per writer (its DataWriter GUID) it counts what it received against the writer's
+// sequence numbers and reports gaps: a second writer on a topic is tracked as its own stream.
+#include <array>
 #include <map>
 
 #include "common/service.hpp"
@@ -39,14 +41,32 @@ struct Channel {
   std::uint64_t payload_bytes = 0;  // CDR payloads as received, encapsulation included [B]
   struct Span {
     std::uint64_t first, last, count;
+    std::uint64_t missing() const { return (last - first + 1) - count; }
   };
-  std::map<std::uint64_t, Span> writers;  // writer key -> sequence numbers seen
+  using Guid = std::array<std::uint8_t, 16>;
+  // (writer GUID, stream key: vehicle and service) -> sequence numbers seen
+  std::map<std::pair<Guid, std::uint64_t>, Span> writers;
   // Sequence numbers a writer used but that never arrived. take() interleaves the instances of a
   // keyed topic, so order is not checked, only the count against the range.
   std::uint64_t missing() const {
     std::uint64_t m = 0;
-    for (const auto& [key, sp] : writers) m += (sp.last - sp.first + 1) - sp.count;
+    for (const auto& [key, sp] : writers) m += sp.missing();
     return m;
+  }
+  // Per writer GUID: received and missing, as the report shows them.
+  nlohmann::json per_writer() const {
+    std::map<Guid, std::pair<std::uint64_t, std::uint64_t>> sum;  // received, missing
+    for (const auto& [key, sp] : writers) {
+      sum[key.first].first += sp.count;
+      sum[key.first].second += sp.missing();
+    }
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& [guid, n] : sum) {
+      std::uint8_t g[16];
+      std::copy(guid.begin(), guid.end(), g);
+      j[bus::guid_text(g)] = {{"received", n.first}, {"missing", n.second}};
+    }
+    return j;
   }
   // Decodes `sample` into the topic's struct and returns (writer key, sequence), if it has one.
   std::function<std::optional<std::pair<std::uint64_t, std::uint64_t>>(bus::CdrSample&, bool&)>
@@ -81,10 +101,14 @@ void bind(Channel& c, bus::Participant& p, const bus::QosProfile& q) {
   };
 }
 
-void count(Channel& c, const std::optional<std::pair<std::uint64_t, std::uint64_t>>& seq) {
+void count(Channel& c, const bus::CdrSample& sample,
+           const std::optional<std::pair<std::uint64_t, std::uint64_t>>& seq) {
   ++c.received;
   if (!seq) return;
-  auto [it, fresh] = c.writers.emplace(seq->first, Channel::Span{seq->second, seq->second, 0});
+  Channel::Guid g;
+  std::copy(std::begin(sample.writer_guid), std::end(sample.writer_guid), g.begin());
+  auto [it, fresh] =
+      c.writers.emplace(std::pair{g, seq->first}, Channel::Span{seq->second, seq->second, 0});
   auto& sp = it->second;
   sp.first = std::min(sp.first, seq->second);
   sp.last = std::max(sp.last, seq->second);
@@ -179,7 +203,7 @@ int main(int argc, char** argv) {
           const auto seq = c.take(sample, got);
           if (!got) break;
           any = true;
-          count(c, seq);
+          count(c, sample, seq);
           c.payload_bytes += sample.bytes.size();
           w.write_message(c.mcap_channel, static_cast<std::uint32_t>(c.received),
                           static_cast<std::uint64_t>(sample.reception_time_ns),
@@ -217,7 +241,7 @@ int main(int argc, char** argv) {
                         {"recorded", w.message_count(c.mcap_channel)},
                         {"missing", lost},
                         {"payload_bytes", c.payload_bytes},
-                        {"writers", c.writers.size()}};
+                        {"writers", c.per_writer()}};
       total += c.received;
       missing += lost;
       payload += c.payload_bytes;

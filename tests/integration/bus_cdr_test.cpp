@@ -69,7 +69,8 @@ class Participants : public ::testing::Environment {
  public:
   static bus::Participant& get(Vendor v, bool reader) {
     Side& s = side(v, reader);
-    if (!s.p) s.p = bus::make_participant(v, {kDomain, reader ? "cdr_r" : "cdr_w"}, s.handler());
+    if (!s.p)
+      s.p = bus::make_participant(v, {kDomain, reader ? "cdr_r" : "cdr_w", {}}, s.handler());
     return *s.p;
   }
   // The reports on `topic` since the last call.

@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
     return 5;
   }
   try {
-    auto p = blf::bus::make_participant(blf::bus::Vendor::kFastDds, {42, "bus_guard_probe"},
+    auto p = blf::bus::make_participant(blf::bus::Vendor::kFastDds, {42, "bus_guard_probe", {}},
                                         [](const blf::bus::Event&) {});
     std::printf("started\n");
     return 0;

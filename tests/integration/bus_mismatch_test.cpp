@@ -97,7 +97,8 @@ class Participants : public ::testing::Environment {
       s.tried = true;
       try {
         s.p = bus::make_participant(
-            v, {kDomain, foreign ? "bus_mismatch_foreign" : "bus_mismatch_local"}, s.rec.handler());
+            v, {kDomain, foreign ? "bus_mismatch_foreign" : "bus_mismatch_local", {}},
+            s.rec.handler());
       } catch (const std::exception& e) {
         s.error = e.what();
       }

@@ -98,7 +98,7 @@ class Recorder {
 // Creates a participant; nullptr if that backend is a stub that was not built.
 std::unique_ptr<bus::Participant> participant(Vendor v, const char* name, Recorder& rec) {
   try {
-    return bus::make_participant(v, {kDomain, name}, rec.handler());
+    return bus::make_participant(v, {kDomain, name, {}}, rec.handler());
   } catch (const bus::BusError& e) {
     if (std::string(e.what()) == "not built") return nullptr;
     throw;

@@ -73,8 +73,16 @@ class RogueWriters(unittest.TestCase):
         self.assertTrue(m["services"]["plant_sim"]["unexpected_writers"]["RotorCommand"])
 
     def test_lockstep_flight_is_bitwise_unaffected(self):
-        m, out, log = self.fly("lockstep", "fastdds", "--set", "duration_s=3")
+        m, out, log = self.fly("lockstep", "fastdds", "--set", "duration_s=3", "--record")
         self.check_refused(m, out)
+        # The recorder keeps each writer's sequence apart (by DataWriter GUID): the rogue is a
+        # second writer of RotorCommand with its own count, and nothing is missing from either
+        # (once, one sum over both made "16045481047390945008 samples missing").
+        rec = json.loads((out / "recorder.json").read_text())
+        writers = rec["topics"]["RotorCommand"]["writers"]
+        self.assertEqual(len(writers), 2, writers)
+        self.assertEqual(rec["missing"], 0, rec["topics"])
+        self.assertTrue(all(w["received"] > 0 for w in writers.values()), writers)
         self.assertFalse(m["diverged"], m["diverged_reason"])
         ref = pathlib.Path(tempfile.mkdtemp(prefix="blf_rogue_ref_"))
         self.addCleanup(lambda: subprocess.run(["rm", "-rf", str(ref)]))

@@ -21,11 +21,13 @@
 #include <dds/dds.h>
 #include <dds/ddsi/ddsi_serdata.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "bus/bus.hpp"
@@ -90,6 +92,7 @@ class CycCdrReader final : public RawCdrReader, ReaderBase {
     sample.bytes.swap(bytes_);
     sample.source_time_ns = source_ns_;
     sample.reception_time_ns = reception_ns_;
+    std::copy_n(writer_guid(publication_).v, 16, sample.writer_guid);
     if (msg != nullptr) cyclone::from_vendor(sample_, *static_cast<T*>(msg));
     return true;
   }
@@ -114,6 +117,7 @@ class CycCdrReader final : public RawCdrReader, ReaderBase {
       if (!info.valid_data || !d) continue;
       reception_ns_ = realtime_ns();
       source_ns_ = info.source_timestamp;
+      publication_ = info.publication_handle;
       serialized(*d, bytes_);
       sample_ = V{};
       if (!ddsi_serdata_to_sample(d.get(), &sample_, nullptr, nullptr))
@@ -122,9 +126,24 @@ class CycCdrReader final : public RawCdrReader, ReaderBase {
     }
   }
 
+  // The GUID of the writer behind a publication handle, asked of Cyclone once per writer (zeros
+  // if it is already gone).
+  const dds_guid_t& writer_guid(dds_instance_handle_t h) {
+    auto [it, fresh] = guids_.try_emplace(h);
+    if (fresh) {
+      if (dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(reader_, h)) {
+        it->second = e->key;
+        dds_builtintopic_free_endpoint(e);
+      }
+    }
+    return it->second;
+  }
+
   std::vector<std::uint8_t> bytes_;
   V sample_{};
   std::int64_t source_ns_ = 0, reception_ns_ = 0;
+  dds_instance_handle_t publication_ = 0;
+  std::unordered_map<dds_instance_handle_t, dds_guid_t> guids_;
   bool pending_ = false;
 };
 

@@ -104,6 +104,28 @@ void check_config() {
   }
 }
 
+// The builtin plugins, by full path: Debian installs them outside libddsc's RUNPATH
+// (BLF_CYCLONE_SECURITY_DIR, found by common/CMakeLists.txt). Property names as in Cyclone's
+// dds_security_api_defs.h; the protection kinds come from the signed governance.
+void add_security(dds_qos_t* q, const SecurityEnclave& e) {
+  const std::string lib = BLF_CYCLONE_SECURITY_DIR;
+  const auto plugin = [&](const char* what, const std::string& file, const std::string& fn) {
+    const std::string k = std::string("dds.sec.") + what + ".library.";
+    dds_qset_prop(q, (k + "path").c_str(), (lib + "/" + file).c_str());
+    dds_qset_prop(q, (k + "init").c_str(), ("init_" + fn).c_str());
+    dds_qset_prop(q, (k + "finalize").c_str(), ("finalize_" + fn).c_str());
+  };
+  plugin("auth", "libdds_security_auth.so", "authentication");
+  plugin("access", "libdds_security_ac.so", "access_control");
+  plugin("crypto", "libdds_security_crypto.so", "crypto");
+  dds_qset_prop(q, "dds.sec.auth.identity_ca", ("file:" + e.identity_ca).c_str());
+  dds_qset_prop(q, "dds.sec.auth.identity_certificate", ("file:" + e.certificate).c_str());
+  dds_qset_prop(q, "dds.sec.auth.private_key", ("file:" + e.private_key).c_str());
+  dds_qset_prop(q, "dds.sec.access.permissions_ca", ("file:" + e.permissions_ca).c_str());
+  dds_qset_prop(q, "dds.sec.access.governance", ("file:" + e.governance).c_str());
+  dds_qset_prop(q, "dds.sec.access.permissions", ("file:" + e.permissions).c_str());
+}
+
 class CycParticipant final : public Participant {
  public:
   CycParticipant(const ParticipantOptions& o, EventHandler on_event)
@@ -114,11 +136,15 @@ class CycParticipant final : public Participant {
     }
     const QosPtr q(dds_create_qos());
     if (!o.name.empty()) dds_qset_entity_name(q.get(), o.name.c_str());
+    if (o.security) add_security(q.get(), *o.security);
     pp_ = dds_create_participant(static_cast<dds_domainid_t>(o.domain_id), q.get(), nullptr);
     if (pp_ < 0) {
       throw BusError(std::string("cyclonedds: cannot create participant (CYCLONEDDS_URI='") +
                      std::getenv("CYCLONEDDS_URI") + "'): " + dds_strretcode(pp_) +
-                     " (Cyclone rejects an unknown element or interface; its reason is on stderr)");
+                     (o.security ? " (with DDS-Security: the enclave " + o.security->dir +
+                                       " was refused; Cyclone's reason is on stderr)"
+                                 : std::string(" (Cyclone rejects an unknown element or "
+                                               "interface; its reason is on stderr)")));
     }
     try {
       discovery_.start(pp_);

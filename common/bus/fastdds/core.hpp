@@ -61,17 +61,25 @@ struct Core {
   std::map<std::string, dds::Topic*, std::less<>> topics;
   std::vector<std::unique_ptr<dds::DataWriterListener>> writer_listeners;
   std::vector<std::unique_ptr<dds::DataReaderListener>> reader_listeners;
+  std::string refused_why;  // with DDS-Security: why an endpoint may be refused
 
   Core(const ParticipantOptions& o, EventHandler h) : on_event(std::move(h)) {
     auto* factory = dds::DomainParticipantFactory::get_instance();
     dds::DomainParticipantQos q = factory->get_default_participant_qos();
     if (!o.name.empty()) q.name(o.name);
+    if (o.security) {
+      add_security(q, *o.security);
+      refused_why = " (DDS-Security: the permissions of " + o.security->dir + " may not allow it)";
+    }
     // Mask none: the listener gets the discovery callbacks (never masked in 2.9) but no status,
     // so every endpoint status stays with its endpoint's listener.
     participant = factory->create_participant(o.domain_id, q, &discovery, dds::StatusMask::none());
     if (participant == nullptr)
       throw BusError("Fast DDS: cannot create participant '" + o.name + "' on domain " +
-                     std::to_string(o.domain_id));
+                     std::to_string(o.domain_id) +
+                     (o.security ? " (with DDS-Security: Fast DDS logged why the enclave " +
+                                       o.security->dir + " was refused)"
+                                 : std::string()));
     publisher = participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
     subscriber = participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
     if (publisher == nullptr || subscriber == nullptr) {
@@ -80,6 +88,24 @@ struct Core {
     }
   }
   ~Core() { destroy(); }
+
+  // The builtin plugins (Fast DDS "Security" documentation: PKI-DH, Access-Permissions,
+  // AES-GCM-GMAC); the protection kinds come from the signed governance only.
+  static void add_security(dds::DomainParticipantQos& q, const SecurityEnclave& e) {
+    auto& props = q.properties().properties();
+    const auto set = [&](const std::string& k, const std::string& v) { props.emplace_back(k, v); };
+    const std::string auth = "dds.sec.auth.builtin.PKI-DH.";
+    const std::string access = "dds.sec.access.builtin.Access-Permissions.";
+    set("dds.sec.auth.plugin", "builtin.PKI-DH");
+    set(auth + "identity_ca", "file://" + e.identity_ca);
+    set(auth + "identity_certificate", "file://" + e.certificate);
+    set(auth + "private_key", "file://" + e.private_key);
+    set("dds.sec.access.plugin", "builtin.Access-Permissions");
+    set(access + "permissions_ca", "file://" + e.permissions_ca);
+    set(access + "governance", "file://" + e.governance);
+    set(access + "permissions", "file://" + e.permissions);
+    set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  }
   Core(const Core&) = delete;
   Core& operator=(const Core&) = delete;
 
@@ -137,7 +163,7 @@ struct Core {
                         << dds::StatusMask::offered_incompatible_qos()
                         << dds::StatusMask::liveliness_lost();
       w = publisher->create_datawriter(t, writer_qos(*publisher, qos), listener, mask);
-      if (w == nullptr) throw BusError("Fast DDS: cannot create a writer on " + name);
+      if (w == nullptr) throw BusError("Fast DDS: cannot create a writer on " + name + refused_why);
     }
     local_endpoint<Msg>(name);
     return w;
@@ -159,7 +185,7 @@ struct Core {
                         << dds::StatusMask::liveliness_changed() << dds::StatusMask::sample_lost()
                         << dds::StatusMask::sample_rejected();
       r = subscriber->create_datareader(t, reader_qos(*subscriber, qos), listener, mask);
-      if (r == nullptr) throw BusError("Fast DDS: cannot create a reader on " + name);
+      if (r == nullptr) throw BusError("Fast DDS: cannot create a reader on " + name + refused_why);
     }
     local_endpoint<Msg>(name);
     return r;

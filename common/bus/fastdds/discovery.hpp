@@ -11,11 +11,14 @@
 //
 // The callbacks run on Fast DDS discovery threads (or, in-process, on the thread creating the
 // remote endpoint); they lock only the tracker, never call into Fast DDS, and swallow exceptions.
+#include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
 #include <fastdds/rtps/reader/ReaderDiscoveryInfo.h>
 #include <fastdds/rtps/writer/WriterDiscoveryInfo.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 
+#include <algorithm>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -55,6 +58,23 @@ class DiscoveryListener final : public dds::DomainParticipantListener {
   void on_subscriber_discovery(dds::DomainParticipant* p, frtps::ReaderDiscoveryInfo&& i) override {
     endpoint(p, i.info.guid(), i.status == frtps::ReaderDiscoveryInfo::REMOVED_READER, false,
              i.info.topicName().to_string(), i.info.typeName().to_string());
+  }
+  // With DDS-Security: a remote participant that failed authentication (or join access control).
+  void onParticipantAuthentication(dds::DomainParticipant*,
+                                   frtps::ParticipantAuthenticationInfo&& i) override {
+    if (i.status != frtps::ParticipantAuthenticationInfo::UNAUTHORIZED_PARTICIPANT) return;
+    try {
+      std::uint8_t b[16] = {};
+      std::copy_n(i.guid.guidPrefix.value, 12, b);
+      std::copy_n(i.guid.entityId.value, 4, b + 12);
+      Event e;
+      e.kind = EventKind::kSecurityRefused;
+      e.topic = "(participant)";
+      e.remote_writer_guid = guid_text(b);
+      e.detail = "participant " + e.remote_writer_guid + " failed authentication";
+      emit_all(h_, {e});
+    } catch (...) {  // never unwind into a Fast DDS thread
+    }
   }
 
  private:

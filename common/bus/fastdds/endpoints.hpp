@@ -8,6 +8,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -147,6 +148,9 @@ class FastCdrReader final : public RawCdrReader, ReaderBase {
     if (!take_valid(d, info)) return false;
     sample.reception_time_ns = realtime_ns();
     sample.source_time_ns = info.source_timestamp.to_ns();
+    const auto& g = info.sample_identity.writer_guid();
+    std::copy_n(g.guidPrefix.value, 12, sample.writer_guid);
+    std::copy_n(g.entityId.value, 4, sample.writer_guid + 12);
     if (msg != nullptr) fastdds::from_vendor(d.sample, *static_cast<Msg*>(msg));
     return true;
   }

@@ -23,7 +23,7 @@ const std::string kS1 = std::string(BLF_SCENARIO_DIR) + "/s1_stationary.yaml";
 
 struct Peers {
   explicit Peers(bus::TimingMode mode)
-      : p(bus::make_participant(bus::Vendor::kCycloneDds, {kDomain, "executor_test"},
+      : p(bus::make_participant(bus::Vendor::kCycloneDds, {kDomain, "executor_test", {}},
                                 [](const bus::Event&) {})),
         tt(*p, bus::qos_for(bus::TopicId::kThrustTorque, mode, {})),
         cmd(*p, bus::qos_for(bus::TopicId::kRotorCommand, mode, {})),
