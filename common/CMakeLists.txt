@@ -54,7 +54,7 @@ target_include_directories(blf_bus_fastdds SYSTEM PRIVATE ${BLF_GEN}/fastdds)
 target_link_libraries(blf_bus_fastdds PUBLIC blf_msgs PRIVATE fastrtps fastcdr blf_warnings)
 add_dependencies(blf_bus_fastdds blf_msgs_fastdds)
 
-add_library(blf_bus_cyclonedds STATIC bus/cyclonedds/participant.cpp
+add_library(blf_bus_cyclonedds STATIC bus/cyclonedds/participant.cpp bus/cyclonedds/bind_pin.cpp
                                       $<TARGET_OBJECTS:blf_msgs_cyclone>)
 target_include_directories(blf_bus_cyclonedds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(blf_bus_cyclonedds SYSTEM PRIVATE ${BLF_GEN}/cyclone)

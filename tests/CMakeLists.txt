@@ -221,7 +221,7 @@ blf_python_tests(test_inputs faults 300
   RogueWriters.test_an_impossible_goal_is_refused_and_the_flight_does_not_start
   RogueWriters.test_realtime_flight_stays_safe)
 # DDS-Security (docs/security.md): deploy/keystore.sh, secure flights on each vendor with
-# rogues refused, and the mixed-vendor refusal with its reason.
+# rogues refused, no socket outside loopback, and the mixed-vendor refusal with its reason.
 blf_python_tests(test_security security 300
   Keystore.test_layout_is_sros2_like_and_every_document_is_signed_by_the_ca
   Keystore.test_only_the_topology_writer_may_publish_a_control_topic
@@ -229,6 +229,8 @@ blf_python_tests(test_security security 300
   Keystore.test_bad_use_is_exit_2_and_an_existing_keystore_is_kept
   SecureFlight.test_fastdds_refuses_every_rogue_and_flies_bitwise
   SecureFlight.test_cyclonedds_refuses_every_rogue_and_records_the_flight
+  Sockets.test_fastdds_binds_only_loopback
+  Sockets.test_cyclonedds_binds_only_loopback
   MixedVendors.test_launcher_refuses_a_secure_flight_on_both_vendors
   MixedVendors.test_a_cyclone_writer_and_a_fastdds_reader_still_never_authenticate)
 blf_python_tests(test_fault_matrix faults 300 FaultMatrix.test_small_grid

@@ -8,8 +8,9 @@
   Element names checked against the 0.10.2 option table (dds/ddsi/ddsi_cfgelems.h), and the
   effect in a finest-level trace: only lo is selected, every locator advertised is
   udp/127.0.0.1, SPDP goes only to 127.0.0.1 and the transmit socket is bound to 127.0.0.1.
-  (0.10 has no option to bind the receive sockets to lo: they listen on 0.0.0.0, but nothing
-  can be sent from the 127.0.0.1-bound transmit socket to another host.)
+  (0.10 has no option to bind the receive sockets to lo: by itself it listens on 0.0.0.0. The
+  project's Cyclone backend pins those binds to the address of the interface named here,
+  127.0.0.1: docs/dds.md, "Sockets".)
   Interop with Fast DDS: both sides use the standard port mapping (7400 + 250*domain + 10 +
   2*index for unicast discovery), so the Fast DDS profile's initial peers on 127.0.0.1 and the
   peer below find each other without multicast.

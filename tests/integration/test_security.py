@@ -217,6 +217,53 @@ class SecureFlight(unittest.TestCase):
         self.assertEqual(len(rec["topics"]["RotorCommand"]["writers"]), 1)
 
 
+class Sockets(unittest.TestCase):
+    """No socket of a flight is bound outside loopback (docs/dds.md, "Sockets"): `ss -tulpn`
+    read mid-flight lists only 127.0.0.1 and ::1 for every process of the flight. Cyclone DDS
+    would bind 0.0.0.0 by itself; the seam pins its binds to the configured interface."""
+
+    def flight_sockets(self, vendor):
+        domain = fresh_domain()
+        out = tempfile.TemporaryDirectory(prefix="blf_sockets_")
+        self.addCleanup(out.cleanup)
+        launcher = subprocess.Popen(
+            [sys.executable, str(ROOT / "deploy" / "launch.py"), str(S1), "--out", out.name,
+             "--domain", str(domain), "--bin-dir", str(BIN), "--quiet", "--vendor", vendor,
+             "--mode", "realtime", "--set", "duration_s=6"],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.addCleanup(end, launcher)
+        found, pids = [], set()
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and launcher.poll() is None:
+            time.sleep(0.5)
+            kids = set()
+            for task in pathlib.Path(f"/proc/{launcher.pid}/task").glob("*/children"):
+                kids |= {int(x) for x in task.read_text().split()}
+            ss = subprocess.run(["ss", "-H", "-tulpn"], capture_output=True, text=True,
+                                check=True).stdout.splitlines()
+            found = [line.split() for line in ss if any(f"pid={k}," in line for k in kids)]
+            with_sockets = {k for k in kids if any(f"pid={k}," in line for line in ss)}
+            if len(kids) >= 6 and with_sockets == kids:  # five services and blf_status
+                pids = kids
+                break
+        end(launcher)
+        self.assertTrue(pids, "the flight's processes never all had sockets")
+        return found
+
+    def check(self, vendor):
+        found = self.flight_sockets(vendor)
+        addresses = [f[4].rsplit(":", 1)[0] for f in found]
+        self.assertGreaterEqual(len(addresses), 12, found)  # two or more per process
+        outside = [f for f, a in zip(found, addresses) if a not in ("127.0.0.1", "[::1]")]
+        self.assertEqual(outside, [], f"{vendor}: sockets bound outside loopback")
+
+    def test_fastdds_binds_only_loopback(self):
+        self.check("fastdds")
+
+    def test_cyclonedds_binds_only_loopback(self):
+        self.check("cyclonedds")
+
+
 class MixedVendors(unittest.TestCase):
     def test_launcher_refuses_a_secure_flight_on_both_vendors(self):
         r = subprocess.run([sys.executable, str(ROOT / "deploy" / "launch.py"), str(S1),

@@ -18,6 +18,7 @@
 #include <string_view>
 #include <utility>
 
+#include "bus/cyclonedds/bind_pin.hpp"
 #include "bus/cyclonedds/cdr_endpoints.hpp"
 #include "bus/cyclonedds/discovery.hpp"
 #include "bus/cyclonedds/endpoints.hpp"
@@ -95,6 +96,9 @@ void check_config() {
     }
   }
   if (n == 0) refuse("does not set <AllowMulticast>false</AllowMulticast>");
+  // Receive sockets on the configured interface's address, not 0.0.0.0 (bind_pin.hpp).
+  if (const std::string ip = cyclonedds::configured_ipv4(config_text(env)); !ip.empty())
+    cyclonedds::pin_wildcard_binds(ip);
   for (auto i = cfg.find("<sharedmemory>"); i != std::string::npos;
        i = cfg.find("<sharedmemory>", i + 1)) {
     if (cfg.substr(i, cfg.find("</sharedmemory>", i) - i).find("<enable>true") !=
