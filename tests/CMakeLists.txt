@@ -38,6 +38,12 @@ add_test(NAME fuzz.blf_rec
          COMMAND ${PROJECT_SOURCE_DIR}/tests/fuzz/run_fuzz.sh ${CMAKE_BINARY_DIR}/fuzz blf_rec)
 set_tests_properties(fuzz.blf_rec PROPERTIES LABELS fuzz TIMEOUT 180
                      ENVIRONMENT "FUZZ_SECONDS=60;FUZZ_BUDGET=150" RESOURCE_LOCK blf_fuzz_dir)
+# The CDR decoding of every topic at a reader: both vendors' decoders and ours agree, and the
+# input checks pass no NaN (tests/fuzz/reader_cdr_fuzz.cpp).
+add_test(NAME fuzz.reader_cdr
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/fuzz/run_fuzz.sh ${CMAKE_BINARY_DIR}/fuzz reader_cdr)
+set_tests_properties(fuzz.reader_cdr PROPERTIES LABELS fuzz TIMEOUT 240
+                     ENVIRONMENT "FUZZ_SECONDS=60;FUZZ_BUDGET=180" RESOURCE_LOCK blf_fuzz_dir)
 
 # Scenario tests: the paper's claims on S1-S3, flown in-process.
 add_executable(scenario_tests scenario/paper_scenarios_test.cpp)

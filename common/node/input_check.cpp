@@ -95,7 +95,9 @@ Rejection check_content(const msg::VehicleState& m, const InputLimits& l) {
 Rejection check_content(const msg::SensorReadings& m, const InputLimits& l) {
   Verdict v;
   v.stamp(m.stamp).finite(finite(m.gyro_rad_s) && finite(m.accel_m_s2));
-  if (m.has_fix) v.finite(finite(m.position_m) && finite(m.velocity_m_s)).euler(m.euler_rad);
+  // Without a fix the pose fields are zeros (idl/blf_msgs.idl); they are checked all the same,
+  // so no accepted sample carries a NaN (tests/fuzz/reader_cdr_fuzz.cpp).
+  v.finite(finite(m.position_m) && finite(m.velocity_m_s)).euler(m.euler_rad);
   v.rotors(m.rotor_speed_rad_s, l);
   return v.result();
 }
@@ -127,7 +129,8 @@ Rejection check_content(const msg::NavigationGoal& m, const InputLimits&) {
   Verdict v;
   v.range(m.waypoint_count >= 1 && m.waypoint_count <= m.waypoints_m.size() / 3);
   if (v.result() != Rejection::kNone) return v.result();
-  v.finite(finite(m.waypoints_m, 3 * m.waypoint_count) && std::isfinite(m.waypoint_tolerance_m) &&
+  // Every entry, those past waypoint_count too: no accepted sample carries a NaN.
+  v.finite(finite(m.waypoints_m) && std::isfinite(m.waypoint_tolerance_m) &&
            std::isfinite(m.yaw_rad));
   v.range(m.waypoint_tolerance_m > 0.0);
   return v.result();

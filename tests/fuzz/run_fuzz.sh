@@ -6,6 +6,9 @@
 #   TARGET: mcap_reader  common/mcap: the strict reader and recover() (mcap_reader_fuzz.cpp)
 #           blf_rec      blf_rec's info, export (CDR decoding into CSV) and recover
 #                        (services/blf_rec/commands.hpp; blf_rec_fuzz.cpp)
+#           reader_cdr   the CDR decoding of every topic at a reader: Fast DDS's type
+#                        support, Cyclone DDS's normalizer and ours, then the input checks
+#                        (reader_cdr_fuzz.cpp); its type support is generated here too
 #   FUZZ_SECONDS=60 (run time), FUZZ_BUDGET (if set: build + run stay within this many seconds,
 #   at least 15 s of fuzzing), FUZZ_CXX=clang++
 # Both targets are built together (they share the objects); the message bindings are generated
@@ -17,8 +20,8 @@ root=$(cd "$here/../.." && pwd)
 out=$(mkdir -p "${1:-$root/build/fuzz}" && cd "${1:-$root/build/fuzz}" && pwd)
 target=${2:-mcap_reader}
 case "$target" in
-  mcap_reader|blf_rec) ;;
-  *) echo "run_fuzz: unknown target '$target' (mcap_reader or blf_rec)"; exit 2 ;;
+  mcap_reader|blf_rec|reader_cdr) ;;
+  *) echo "run_fuzz: unknown target '$target' (mcap_reader, blf_rec or reader_cdr)"; exit 2 ;;
 esac
 secs=${FUZZ_SECONDS:-60}
 cxx=${FUZZ_CXX:-clang++}
@@ -61,6 +64,34 @@ if [ $stale -eq 1 ]; then
   mv "$out/build.stamp.new" "$stamp"
 fi
 
+# reader_cdr: the vendors' generated type support, compiled here with the same flags.
+rstamp=$out/built_reader.stamp
+if [ "$target" = reader_cdr ] && { [ ! -f "$rstamp" ] || [ ! -x "$out/reader_cdr_fuzz" ] ||
+   [ -n "$(find "$root/idl" "$here" "$root/common/node" "$root/common/bus/fastdds/cdr_type.hpp" \
+           -type f -newer "$rstamp" | head -1)" ]; }; then
+  echo "run_fuzz: building reader_cdr"
+  rm -f "$rstamp"
+  touch "$out/built_reader.stamp.new"
+  python3 "$root/idl/gen_bindings.py" "$root/idl/blf_msgs.idl" "$out/gen"
+  mkdir -p "$out/gen_fastdds" "$out/gen_cyclone" "$out/obj_reader"
+  fastddsgen -replace -d "$out/gen_fastdds" "$root/idl/blf_msgs.idl" >"$out/gen_fastdds/log"
+  idlc -Wno-implicit-extensibility -o "$out/gen_cyclone" "$root/idl/blf_msgs.idl"
+  ccache=$(command -v ccache || true)
+  o=$out/obj_reader
+  rflags=("${flags[@]}" -isystem /usr/include/eigen3 -fsanitize=fuzzer-no-link)
+  $ccache "$cxx" "${rflags[@]}" -I"$out/gen_fastdds" -c "$out/gen_fastdds/blf_msgs.cxx" -o "$o/fast_types.o"
+  $ccache "$cxx" "${rflags[@]}" -I"$out/gen_fastdds" -c "$out/gen_fastdds/blf_msgsPubSubTypes.cxx" -o "$o/fast_pubsub.o"
+  $ccache "$cxx" "${rflags[@]}" -I"$out/gen_fastdds" -c "$here/reader_decode_fastdds.cpp" -o "$o/fast_decode.o"
+  ${cxx%++} -g -O1 -fsanitize=address,undefined,fuzzer-no-link -I"$out/gen_cyclone" \
+    -c "$out/gen_cyclone/blf_msgs.c" -o "$o/cyc_types.o"
+  $ccache "$cxx" "${rflags[@]}" -I"$out/gen_cyclone" -c "$here/reader_decode_cyclone.cpp" -o "$o/cyc_decode.o"
+  $ccache "$cxx" "${rflags[@]}" -c "$root/common/node/input_check.cpp" -o "$o/input_check.o"
+  $ccache "$cxx" "${rflags[@]}" -c "$root/common/node/topology.cpp" -o "$o/topology.o"
+  "$cxx" "${flags[@]}" -isystem /usr/include/eigen3 -fsanitize=fuzzer "$here/reader_cdr_fuzz.cpp" \
+    "$o"/*.o -lfastrtps -lfastcdr -lddsc -o "$out/reader_cdr_fuzz"
+  mv "$out/built_reader.stamp.new" "$rstamp"
+fi
+
 # mcap_reader keeps the folders it has always used.
 corpus=$out/corpus seeds=$out/seeds artifacts=$out/artifacts/
 if [ "$target" != mcap_reader ]; then
@@ -68,7 +99,16 @@ if [ "$target" != mcap_reader ]; then
 fi
 mkdir -p "$corpus" "$out/artifacts"
 rm -rf "$seeds"
-"$seeder" "$seeds"
+if [ "$target" = reader_cdr ]; then
+  # One seed per topic: its index, a little-endian XCDR1 header and zeros (a valid sample of
+  # every type, shorter or longer than the type; the fuzzer grows and trims them).
+  mkdir -p "$seeds"
+  for i in $(seq 0 15); do
+    { printf "\\x$(printf %02x "$i")\\x00\\x01\\x00\\x00"; head -c 600 /dev/zero; } >"$seeds/topic_$i"
+  done
+else
+  "$seeder" "$seeds"
+fi
 base=/dev/shm
 [ -d "$base" ] && [ -w "$base" ] || base=${TMPDIR:-/tmp}
 scratch=$(mktemp -d "$base/blf_${target}_fuzz.XXXXXX")  # recover() and export write here

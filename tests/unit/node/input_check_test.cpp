@@ -52,8 +52,9 @@ TEST(InputCheck, AGoodSampleOfEachInputPasses) {
   tr.position_cov_m2 = {0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.01};
   EXPECT_EQ(check_content(tr, l), Rejection::kNone);
   msg::SensorReadings sr{};
-  sr.position_m = {kNaN, 0, 0};  // no fix: its fields are not read
-  EXPECT_EQ(check_content(sr, l), Rejection::kNone);
+  EXPECT_EQ(check_content(sr, l), Rejection::kNone);  // no fix: zeros
+  sr.position_m = {kNaN, 0, 0};  // not read without a fix, and refused all the same
+  EXPECT_EQ(check_content(sr, l), Rejection::kNotFinite);
 }
 
 TEST(InputCheck, NonFiniteValuesAreRefusedInEveryField) {
@@ -84,8 +85,8 @@ TEST(InputCheck, NonFiniteValuesAreRefusedInEveryField) {
     g.waypoints_m[5] = bad;  // the second waypoint's z
     EXPECT_EQ(check_content(g, l), Rejection::kNotFinite);
     g.waypoints_m[5] = 0.0;
-    g.waypoints_m[6] = bad;  // beyond waypoint_count: not read
-    EXPECT_EQ(check_content(g, l), Rejection::kNone);
+    g.waypoints_m[6] = bad;  // beyond waypoint_count: not read, and refused all the same
+    EXPECT_EQ(check_content(g, l), Rejection::kNotFinite);
   }
 }
 
