@@ -579,7 +579,9 @@ class Launcher:
         if plant.exists():
             merged = json.loads(plant.read_text())
         merged["deployment"] = {"mode": self.a.mode, "vendors": self.a.vendors,
-                                "launcher_exit_code": rc, "lost": self.lost}
+                                "launcher_exit_code": rc, "lost": self.lost,
+                                # negative: ended by that signal (Popen's convention)
+                                "exit_codes": {n: p.returncode for n, p in self.procs.items()}}
         # docs/security.md: remote participants each service's DDS-Security refused. Fast DDS
         # reports them; Cyclone DDS 0.10 has no such status (None).
         merged["security"] = {"keystore": str(self.keystore) if self.keystore else None,

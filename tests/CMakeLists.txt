@@ -225,7 +225,9 @@ blf_python_tests(test_faults faults 300
 blf_python_tests(test_inputs faults 300
   RogueWriters.test_lockstep_flight_is_bitwise_unaffected
   RogueWriters.test_an_impossible_goal_is_refused_and_the_flight_does_not_start
-  RogueWriters.test_realtime_flight_stays_safe)
+  RogueWriters.test_realtime_flight_stays_safe
+  BitFlips.test_lockstep_flight_ends_and_no_service_crashes
+  BitFlips.test_realtime_flight_ends_and_no_service_crashes)
 # DDS-Security (docs/security.md): deploy/keystore.sh, secure flights on each vendor with
 # rogues refused, no socket outside loopback, and the mixed-vendor refusal with its reason.
 blf_python_tests(test_security security 300

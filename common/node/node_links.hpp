@@ -125,10 +125,12 @@ class NodeLinks {
   // Checks a sample before it may enter (node/input_check.hpp): its content, and its stamp
   // against the newest accepted of the same instance and the step this reader has reached, or
   // `known_step` if that is later (lockstep: the step being assembled, known before the node
-  // first runs). A rejected sample is counted, and must be dropped. Call it before push() or
-  // give_mission().
+  // first runs). `max_step` (lockstep: the step being assembled; -1:
+  // none) is the newest step a sample can have: one from later can only be forged, and is refused
+  // as out of the stamp window. A rejected sample is counted, and must be dropped. Call it before
+  // push() or give_mission().
   template <class T>
-  Rejection accept(const T& m, long long known_step = -1) {
+  Rejection accept(const T& m, long long known_step = -1, long long max_step = -1) {
     Rejection r = Rejection::kNone;
     if constexpr (requires { check_content(m, limits_); }) r = check_content(m, limits_);
     if constexpr (requires { m.stamp.sim_step; }) {
@@ -137,6 +139,9 @@ class NodeLinks {
       if (r == Rejection::kNone && key >= 0 && i != kNone) {
         long long& last = last_step_[i][static_cast<std::size_t>(key)];
         r = check_stamp(m.stamp, last, std::max(reader_step_, known_step), limits_);
+        if (r == Rejection::kNone && max_step >= 0 &&
+            static_cast<long long>(m.stamp.sim_step) > max_step)
+          r = Rejection::kStampWindow;
         if (r == Rejection::kNone) last = static_cast<long long>(m.stamp.sim_step);
       }
     }

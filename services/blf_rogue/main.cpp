@@ -1,6 +1,8 @@
 // blf_rogue: a hostile writer for fault tests (docs/faults.md, "Validated inputs"). It joins a
 // domain as any process on the machine could and writes bad samples of one topic: NaN values,
-// values out of range, stamps far in the future, or a NavigationGoal with an impossible count.
+// values out of range, stamps far in the future, a NavigationGoal with an impossible count, or
+// (--kind bitflip) plausible samples with random bits of their CDR payload flipped, sent raw; a
+// payload that no longer decodes never leaves it and is counted as undecodable.
 // Bounded: it writes --count samples at --rate-hz after --start-after-s, then exits. Loopback
 // only, as every participant of the project (deploy/dds/). With $BLF_SECURITY_ENCLAVE set it
 // presents that enclave's identity (docs/security.md): a writer its permissions do not allow is
@@ -10,9 +12,11 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <random>
 #include <thread>
 
 #include "bus/bus.hpp"
+#include "cdr_codec.hpp"
 #include "runtime/clock.hpp"
 #include "runtime/signals.hpp"
 
@@ -20,7 +24,7 @@ using namespace blf;
 
 namespace {
 
-enum class Kind { kNaN, kOutOfRange, kFuture };
+enum class Kind { kNaN, kOutOfRange, kFuture, kBitFlip };
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -39,6 +43,9 @@ T bad_sample(Kind kind, std::uint64_t i) {
     m.thrust_N = kind == Kind::kNaN ? kNaN : (kind == Kind::kOutOfRange ? -50.0 : 19.62);
   }
   if constexpr (requires { m.position_m; }) {
+    if (kind == Kind::kBitFlip) m.position_m = {1.0, 2.0, 3.0};
+  }
+  if constexpr (requires { m.position_m; }) {
     if (kind == Kind::kNaN) m.position_m = {kNaN, kNaN, kNaN};
   }
   if constexpr (requires { m.euler_rad; }) {
@@ -53,9 +60,48 @@ T bad_sample(Kind kind, std::uint64_t i) {
   return m;
 }
 
+// Writes plausible samples of T with 1 to 3 random bits of their payload (after the
+// encapsulation header) flipped, raw; {written, undecodable}.
+template <class T>
+std::pair<long, long> run_bitflips(bus::Participant& p, bus::TimingMode mode, long count,
+                                   std::chrono::nanoseconds period, std::uint64_t seed) {
+  auto w = p.make_cdr_writer(bus::TopicOf<T>::id, bus::qos_for(bus::TopicOf<T>::id, mode, {}));
+  std::mt19937_64 rng(seed);
+  long written = 0, undecodable = 0;
+  for (long i = 0; i < count && !runtime::stop_requested(); ++i) {
+    msg::CdrWriter enc;
+    msg::encode(enc, bad_sample<T>(Kind::kBitFlip, static_cast<std::uint64_t>(i)));
+    std::vector<std::uint8_t> b = enc.bytes();
+    const int flips = 1 + static_cast<int>(rng() % 3);
+    for (int f = 0; f < flips; ++f) {
+      const std::size_t bit = 32 + rng() % (8 * (b.size() - 4));
+      b[bit / 8] = static_cast<std::uint8_t>(b[bit / 8] ^ (1u << (bit % 8)));
+    }
+    try {
+      w->write(b);
+      ++written;
+    } catch (const bus::BusError&) {
+      ++undecodable;  // e.g. a boolean that is neither 0 nor 1
+    }
+    std::this_thread::sleep_for(period);
+  }
+  return {written, undecodable};
+}
+
 template <class T>
 int run(bus::Participant& p, bus::TimingMode mode, Kind kind, long count, double rate_hz,
-        double start_after_s) {
+        double start_after_s, std::uint64_t seed) {
+  if (kind == Kind::kBitFlip) {
+    const std::int64_t start = runtime::monotonic_ns();
+    while (!runtime::stop_requested() &&
+           runtime::monotonic_ns() - start < static_cast<std::int64_t>(start_after_s * 1e9))
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    const auto [written, undecodable] = run_bitflips<T>(
+        p, mode, count, std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / rate_hz)), seed);
+    std::printf("{\"rogue\": \"%s\", \"written\": %ld, \"undecodable\": %ld}\n",
+                bus::TopicOf<T>::name, written, undecodable);
+    return 0;
+  }
   bus::Writer<T> w(p, bus::qos_for(bus::TopicOf<T>::id, mode, {}));
   const std::int64_t start = runtime::monotonic_ns();
   while (!runtime::stop_requested() &&
@@ -87,20 +133,24 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"lockstep", "realtime"}))
       ->capture_default_str();
   app.add_option("--topic", topic, "the topic to write, e.g. RotorCommand")->required();
-  app.add_option("--kind", kind_name, "nan, out_of_range or future (stamps)")
+  app.add_option("--kind", kind_name, "nan, out_of_range, future (stamps) or bitflip")
       ->capture_default_str();
+  std::uint64_t seed = 1;
+  app.add_option("--seed", seed, "the bit flips' seed")->capture_default_str();
   app.add_option("--count", count, "samples to write")->check(CLI::Range(1L, 1'000'000L));
   app.add_option("--rate-hz", rate_hz, "write rate [Hz]")->check(CLI::Range(1.0, 10000.0));
   app.add_option("--start-after-s", start_after_s, "wait this long first [s]")
       ->check(CLI::Range(0.0, 600.0));
   CLI11_PARSE(app, argc, argv);
-  const std::map<std::string, Kind> kinds = {
-      {"nan", Kind::kNaN}, {"out_of_range", Kind::kOutOfRange}, {"future", Kind::kFuture}};
+  const std::map<std::string, Kind> kinds = {{"nan", Kind::kNaN},
+                                             {"out_of_range", Kind::kOutOfRange},
+                                             {"future", Kind::kFuture},
+                                             {"bitflip", Kind::kBitFlip}};
   const auto vendor = bus::parse_vendor(vendor_name);
   if (!vendor || !kinds.contains(kind_name)) {
     std::fprintf(stderr,
                  "blf_rogue: --vendor is fastdds or cyclonedds, --kind one of nan, "
-                 "out_of_range, future\n");
+                 "out_of_range, future, bitflip\n");
     return 2;
   }
   try {
@@ -114,7 +164,7 @@ int main(int argc, char** argv) {
         using T = std::remove_cv_t<std::remove_pointer_t<decltype(type)>>;
         rc = run<T>(
             *p, mode_name == "lockstep" ? bus::TimingMode::kLockstep : bus::TimingMode::kRealTime,
-            kinds.at(kind_name), count, rate_hz, start_after_s);
+            kinds.at(kind_name), count, rate_hz, start_after_s, seed);
       });
     }
     if (rc < 0) {

@@ -91,10 +91,16 @@ void Executor::start() {
       if (n != s_.name()) ready[n] = false;
     }
     auto status = s_.reader<msg::ServiceStatus>();
+    // A status of another scenario is not this flight's peer: ignored, and named if that peer
+    // never comes ready. (A forged one, from a process on the domain, must not end the flight.)
+    std::map<std::string, bool> other_scenario;
     auto missing = [&] {
       std::string names;
       for (const auto& [n, r] : ready) {
-        if (!r) names += (names.empty() ? "" : ",") + n;
+        if (r) continue;
+        names += (names.empty() ? "" : ", ") + n;
+        if (other_scenario[n])
+          names += " (" + n + " flies another scenario: another file or other --set overrides)";
       }
       return names;
     };
@@ -103,13 +109,12 @@ void Executor::start() {
           msg::ServiceStatus st;
           while (status->take(st)) {
             const char* n = topo.name_of(st.service);
-            if (ready.count(n) && st.scenario_digest != s_.scenario_digest()) {
-              throw ServiceError(std::string(n) +
-                                 " flies another scenario (another file or other --set overrides)");
+            if (!ready.count(n)) continue;
+            if (st.scenario_digest != s_.scenario_digest()) {
+              other_scenario[n] = true;
+              continue;
             }
-            if (ready.count(n) && st.state >= static_cast<std::uint8_t>(ServiceState::kReady)) {
-              ready[n] = true;
-            }
+            if (st.state >= static_cast<std::uint8_t>(ServiceState::kReady)) ready[n] = true;
           }
           return std::all_of(ready.begin(), ready.end(), [](const auto& e) { return e.second; });
         },

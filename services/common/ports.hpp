@@ -22,7 +22,9 @@ class InputPort {
   // Takes one sample into `links` (a mission sample: into its first step). False if none.
   // A sample the links refuse (node/input_check.hpp) is taken and dropped: true, with
   // last_accepted() false (a refused mission sample: false, the caller waits on).
-  // Lockstep: a sample of a single-instance input newer than `step` means one was lost: throws.
+  // Lockstep: a sample newer than `step` cannot come from its writer
+  // (the flight cannot have reached it): refused as out of the stamp window, like any forgery.
+  // A sample truly lost shows as the input timeout.
   // `step`: lockstep, the step being assembled; real time, the latest step the run can be at
   // (-1: unknown), which bounds the stamps accepted.
   virtual bool take_one(node::NodeLinks& links, std::int64_t now_ns, bool lockstep,
@@ -86,13 +88,9 @@ class TypedInputPort : public InputPort {
       if (instance < 0) return true;  // an obstacle this scenario does not have
       // `step`: the step being assembled (lockstep), or the latest the run can be at (real
       // time; -1: unknown, node/input_check.hpp).
-      if (links.accept(m, step) != node::Rejection::kNone) {
+      const long long newest = lockstep ? step : -1;
+      if (links.accept(m, step, newest) != node::Rejection::kNone) {
         return true;  // dropped and counted
-      }
-      if (lockstep && !spec().per_obstacle && static_cast<long long>(m.stamp.sim_step) > step) {
-        throw ServiceError(std::string(bus::TopicOf<T>::name) + ": expected step " +
-                           std::to_string(step) + ", got " + std::to_string(m.stamp.sim_step) +
-                           " (sample lost)");
       }
       received(instance, m.stamp);
       links.push(m, now_ns, lockstep);

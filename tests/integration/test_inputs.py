@@ -43,7 +43,10 @@ class RogueWriters(unittest.TestCase):
         log = r.stdout + r.stderr
         for p in procs:
             self.end(p)
-        self.assertEqual(r.returncode, expect_rc, log)
+        if isinstance(expect_rc, tuple):
+            self.assertIn(r.returncode, expect_rc, log)
+        else:
+            self.assertEqual(r.returncode, expect_rc, log)
         m = json.loads((out / "metrics.json").read_text())
         return m, out, log
 
@@ -126,6 +129,52 @@ class RogueWriters(unittest.TestCase):
         self.assertFalse(m["diverged"], m["diverged_reason"])
         self.assertEqual(m["safety_violations"], 0)
         self.assertAlmostEqual(m["duration_s"], 4.0, delta=0.01)
+
+
+# Every topic a node reads, plus ServiceStatus (readiness and the scenario digest): random bit
+# flips in plausible samples (blf_rogue --kind bitflip), 500 Hz each.
+BITFLIP_TOPICS = ["RotorCommand", "ThrustTorque", "AttitudeSetpoint", "VehicleState",
+                  "ObstacleTruth", "ObstacleTrack", "NavigationGoal", "ServiceStatus"]
+
+
+class BitFlips(RogueWriters):
+    """Random bit flips in samples never crash a service (docs/faults.md, "Validated inputs").
+    Flipped values that stay plausible do change the flight, and in real time they can bring it
+    down: only DDS-Security keeps them out (docs/security.md). What is asserted: the flight ends
+    by itself, every service exits with a code of its own (0, or 1 for the plant when the run
+    diverged: no signal, no abort), and the readers refused and counted what they saw."""
+
+    def check_survived(self, m, out):
+        codes = m["deployment"]["exit_codes"]
+        self.assertTrue(all(c == 0 or (n == "plant_sim" and c == 1 and m["diverged"])
+                            for n, c in codes.items()), codes)
+        for log in out.glob("*.log"):
+            text = log.read_text(errors="replace")
+            for crash in ("terminate called", "Segmentation", "Assertion", "AddressSanitizer"):
+                self.assertNotIn(crash, text, log.name)
+        refused = {t for t, reasons in m["rejected_samples"].items() if sum(reasons.values())}
+        # The flips reach every stream reader: each refused some.
+        self.assertTrue({"RotorCommand", "ThrustTorque", "AttitudeSetpoint", "VehicleState",
+                         "ObstacleTruth", "ObstacleTrack"} <= refused, m["rejected_samples"])
+
+    def test_lockstep_flight_ends_and_no_service_crashes(self):
+        m, out, log = self.fly("lockstep", "fastdds", "--set", "duration_s=3",
+                               "--input-timeout", "10", expect_rc=(0, 1),
+                               rogues=[(t, "bitflip") for t in BITFLIP_TOPICS])
+        self.check_survived(m, out)
+        if not m["diverged"]:
+            self.assertAlmostEqual(m["duration_s"], 3.0, delta=0.01)
+
+    def test_realtime_flight_ends_and_no_service_crashes(self):
+        m, out, log = self.fly("realtime", "cyclonedds", "--set", "duration_s=3",
+                               *REALTIME_S1_OFF_PATH, expect_rc=(0, 1),
+                               rogues=[(t, "bitflip") for t in BITFLIP_TOPICS])
+        self.check_survived(m, out)
+
+    # The inherited tests run once, in RogueWriters.
+    test_lockstep_flight_is_bitwise_unaffected = None
+    test_an_impossible_goal_is_refused_and_the_flight_does_not_start = None
+    test_realtime_flight_stays_safe = None
 
 
 if __name__ == "__main__":

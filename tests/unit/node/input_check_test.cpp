@@ -168,6 +168,13 @@ TEST(InputCheck, NodeLinksDropAndCountWhatTheyRefuse) {
   EXPECT_EQ(links.rejected().count(topic, Rejection::kStampWindow), 1);
   EXPECT_EQ(links.rejected().count(topic, Rejection::kNotFinite), 1);
   EXPECT_EQ(links.rejected().total(), 3);
+  // Lockstep: a stamp past the step being assembled is a forgery, even inside the window, and
+  // it does not move the stamp on either (the writer's own sample of step 12 still enters).
+  tt.stamp = {355, 0.355, 0, 0};
+  EXPECT_EQ(links.accept(tt, 12, 12), Rejection::kStampWindow);
+  tt.stamp = {12, 0.012, 0, 0};
+  EXPECT_EQ(links.accept(tt, 12, 12), Rejection::kNone);
+  EXPECT_EQ(links.rejected().count(topic, Rejection::kStampWindow), 2);
 
   nodes::PositionNode position;
   position.configure(s);
