@@ -46,6 +46,8 @@ parent=$(dirname -- "$store")
 mkdir -p -- "$parent"
 work=$(mktemp -d "$parent/.keystore.XXXXXX")
 trap 'rm -rf -- "$work"' EXIT
+trap 'exit 143' TERM HUP  # through the EXIT trap, which bash skips when a signal kills it
+trap 'exit 130' INT
 umask 077
 mkdir -p "$work/public" "$work/private" "$work/enclaves" "$work/policy"
 

@@ -151,6 +151,7 @@ set(BLF_PY_TESTS
   LauncherFailures.test_every_bad_file_and_bound_is_exit_2_before_anything_starts
   LauncherFailures.test_full_disk_is_one_clear_error_and_keeps_what_was_written
   LauncherFailures.test_ctrl_c_stops_everything
+  LauncherFailures.test_sigterm_at_any_moment_leaves_no_process
   ServiceGuards.test_refuses_without_the_fast_dds_profile
   ServiceGuards.test_expect_must_be_the_scenarios_flight)
 blf_python_tests(test_distributed distributed 400 ${BLF_PY_TESTS})

@@ -300,6 +300,51 @@ class LauncherFailures(unittest.TestCase):
             self.assertNotIn("metrics.json.tmp", out)
             self.assertEqual(os.listdir(mnt), [])  # the mount never left the namespace
 
+    def test_sigterm_at_any_moment_leaves_no_process(self):
+        """SIGTERM to the launcher while it parses, validates, makes a keystore, starts the
+        monitor and the services, flies, and stops: every process it started, and theirs, is
+        gone soon after it exits, and a keystore is either whole or absent."""
+        def descendants(root):
+            kids, found = {root}, set()
+            for _ in range(3):  # launcher -> service or tool -> anything of theirs
+                for stat in pathlib.Path("/proc").glob("[0-9]*/stat"):
+                    try:
+                        fields = stat.read_text().rsplit(")", 1)[1].split()
+                    except OSError:
+                        continue
+                    if int(fields[1]) in kids:
+                        found.add(int(stat.parent.name))
+                kids |= found
+            return found
+
+        for at in (0.02, 0.15, 0.4, 0.8, 1.5, 3.0, 5.0):
+            with tempfile.TemporaryDirectory(prefix="blf_sigterm_") as tmp:
+                store = pathlib.Path(tmp) / "ks"
+                cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"),
+                       str(SCENARIOS / "s1_stationary.yaml"), "--out", tmp, "--domain",
+                       str(fresh_domain()), "--bin-dir", str(BIN), "--quiet", "--set",
+                       "duration_s=4", "--secure", str(store)]
+                p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                     text=True)
+                seen = set()
+                t0 = time.monotonic()
+                while time.monotonic() - t0 < at and p.poll() is None:
+                    seen |= descendants(p.pid)
+                    time.sleep(0.01)
+                p.send_signal(signal.SIGTERM)
+                out, _ = p.communicate(timeout=60)
+                deadline = time.monotonic() + 10
+                while any(alive(q) for q in seen) and time.monotonic() < deadline:
+                    time.sleep(0.05)
+                left = [q for q in seen if alive(q)]
+                self.assertEqual(left, [], f"SIGTERM at {at} s left {left}\n{out}")
+                if at >= 1.5:  # by then the monitor and the five services run
+                    self.assertGreaterEqual(len(seen), 6, f"at {at} s:\n{out}")
+                self.assertIn(p.returncode, (0, 2, 4, 130, -signal.SIGTERM), f"at {at} s:\n{out}")
+                if store.exists():  # made whole, or not at all
+                    self.assertTrue((store / "enclaves" / "mixer" / "permissions.p7s").is_file())
+                self.assertEqual(list(pathlib.Path(tmp).glob(".keystore.*")), [], at)
+
     def test_ctrl_c_stops_everything(self):
         with tempfile.TemporaryDirectory(prefix="blf_sigint_") as tmp:
             cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"),
