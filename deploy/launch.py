@@ -92,6 +92,11 @@ def parse_args(argv):
                    help="DDS-Security: each service authenticates with its own enclave of "
                         "KEYSTORE (default out/keystore, made by deploy/keystore.sh if missing); "
                         "docs/security.md")
+    p.add_argument("--rt-priority", type=int, default=0, metavar="P",
+                   help="real time: run the flight's services SCHED_FIFO at priority P (1-98, "
+                        "through chrt; needs CAP_SYS_NICE); off by default")
+    p.add_argument("--pin", action="append", default=[], metavar="SERVICE=CPUS",
+                   help="pin a service to CPUS (a taskset list, e.g. 1 or 0-1); repeatable")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     a = p.parse_args(argv)
     # As the services' loader does (common/scenario/scenario.cpp): a regular file of at most
@@ -156,6 +161,23 @@ def parse_args(argv):
                   for item in a.restart]
     a.stops = [timed("--stop", item, "FOR", lambda x: 0 < x <= 60, "0 < FOR <= 60") + ["running"]
                for item in a.stop]
+    if a.rt_priority and not 1 <= a.rt_priority <= 98:
+        p.error(f"--rt-priority {a.rt_priority}: expected 1-98")
+    if a.rt_priority and a.mode != "realtime":
+        p.error("--rt-priority needs --mode realtime (lockstep waits on its peers, not the clock)")
+    a.pins = {}
+    ncpu = os.cpu_count() or 1
+    for item in a.pin:
+        svc, _, cpus = item.partition("=")
+        try:
+            ids = {int(x) for part in cpus.split(",") for x in
+                   (range(int(part.split("-")[0]), int(part.split("-")[-1]) + 1))}
+        except ValueError:
+            ids = set()
+        if svc not in a.services or not ids or not all(0 <= c < ncpu for c in ids):
+            p.error(f"--pin {item}: expected SERVICE=CPUS with SERVICE in {', '.join(a.services)} "
+                    f"and CPUS a list of 0-{ncpu - 1} such as 1 or 0-1")
+        a.pins[svc] = cpus
     if a.secure is not None and len(set(a.vendors.values())) > 1:
         p.error("--secure with services on both vendors: " + MIXED_SECURE_REASON)
     if a.stops and a.mode != "realtime":
@@ -331,8 +353,19 @@ class Launcher:
         log = self.logs.get(name) or open(self.out / f"{name}.log", mode)
         self.logs[name] = log
         self.procs[name] = subprocess.Popen(
-            self.common_args(name) + (["--join"] if join else []), stdout=log,
+            self.scheduling(name) + self.common_args(name) + (["--join"] if join else []),
+            stdout=log,
             stderr=subprocess.STDOUT, env=self.env_of(name), preexec_fn=die_with_parent)
+
+    def scheduling(self, name):
+        """--rt-priority and --pin, as chrt and taskset in front of the service: both exec it,
+        so the PID stays the service's own (docs/realtime.md)."""
+        cmd = []
+        if name in self.a.pins:
+            cmd += ["taskset", "-c", self.a.pins[name]]
+        if self.a.rt_priority and name != "recorder":
+            cmd += ["chrt", "-f", str(self.a.rt_priority)]
+        return cmd
 
     def env_of(self, name):
         """The environment of a child: with --secure, its own enclave of the keystore."""

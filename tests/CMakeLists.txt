@@ -145,6 +145,7 @@ set(BLF_PY_TESTS
   LockstepRealVehicle.test_mixed
   RealTimeRealVehicle.test_fastdds RealTimeRealVehicle.test_cyclonedds
   RealTime.test_s1_rates_and_latency
+  RealTimeScheduling.test_fifo_priority_and_pinning_take_effect
   LauncherFailures.test_crash_mid_run_names_service_and_leaves_nothing
   LauncherFailures.test_missing_service_times_out_naming_it
   LauncherFailures.test_bad_scenario_is_a_clear_error

@@ -37,8 +37,11 @@ Wrench wrench_from_rotor_speeds(const RotorGeometry& g, const Vec4& speed) {
   return {ft[0], ft.tail<3>()};
 }
 
-QuadState dynamics(const QuadrotorParams& q, const QuadState& s, const Wrench& w, const Vec3& fd,
-                   const Vec3& taud) {
+namespace {
+// (2) with J's factorization given: RK4 factors J once per step, not at each of its four stages
+// (the same factors, so the same solution to the last bit).
+QuadState dynamics_with(const QuadrotorParams& q, const Eigen::LDLT<Mat3>& j_ldlt,
+                        const QuadState& s, const Wrench& w, const Vec3& fd, const Vec3& taud) {
   const Mat3 r = rotation_from_euler(s.euler_rad);
   const Vec3 thrust_body(0.0, 0.0, w.thrust_N);
   const Vec3 gravity(0.0, 0.0, q.gravity_m_s2);
@@ -51,8 +54,14 @@ QuadState dynamics(const QuadrotorParams& q, const QuadState& s, const Wrench& w
                    q.mass_kg;
   d.euler_rad = euler_rates_from_body_rates(s.euler_rad, om);  // (2c)
   d.body_rate_rad_s =                                          // (2d)
-      j.ldlt().solve(w.torque_N_m - q.angular_drag_kg_m2_s * om - om.cross(j * om) + taud);
+      j_ldlt.solve(w.torque_N_m - q.angular_drag_kg_m2_s * om - om.cross(j * om) + taud);
   return d;
+}
+}  // namespace
+
+QuadState dynamics(const QuadrotorParams& q, const QuadState& s, const Wrench& w, const Vec3& fd,
+                   const Vec3& taud) {
+  return dynamics_with(q, q.inertia_kg_m2.ldlt(), s, w, fd, taud);
 }
 
 namespace {
@@ -65,8 +74,9 @@ QuadState axpy(const QuadState& s, double h, const QuadState& d) {
 QuadState rk4_with_wrenches(const QuadrotorParams& q, const Disturbance& dist, const QuadState& s,
                             const Wrench& w0, const Wrench& wm, const Wrench& w1, double t,
                             double h) {
+  const Eigen::LDLT<Mat3> j_ldlt = q.inertia_kg_m2.ldlt();
   auto f = [&](const QuadState& x, const Wrench& w, double tt) {
-    return dynamics(q, x, w, dist.force_N.value(tt), dist.torque_N_m.value(tt));
+    return dynamics_with(q, j_ldlt, x, w, dist.force_N.value(tt), dist.torque_N_m.value(tt));
   };
   const QuadState k1 = f(s, w0, t);
   const QuadState k2 = f(axpy(s, 0.5 * h, k1), wm, t + 0.5 * h);

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <fstream>
 #include <numeric>
+#include <string>
 
 namespace blf::runtime {
 
@@ -23,6 +25,27 @@ nlohmann::json Samples::summary_ms() const {
           {"p50", pct(0.5)},
           {"p99", pct(0.99)},
           {"max", static_cast<double>(s.back()) * 1e-6}};
+}
+
+nlohmann::json Samples::histogram_us(const std::vector<std::int64_t>& edges_us) const {
+  std::vector<long> counts(edges_us.size() + 1, 0);
+  for (std::int64_t v : v_) {
+    const auto bin =
+        std::upper_bound(edges_us.begin(), edges_us.end(), v / 1000) - edges_us.begin();
+    ++counts[static_cast<std::size_t>(bin)];
+  }
+  return {{"edges_us", edges_us}, {"counts", counts}};
+}
+
+ContextSwitches read_context_switches() {
+  ContextSwitches c;
+  std::ifstream in("/proc/self/status");
+  for (std::string line; std::getline(in, line);) {
+    const auto value = [&] { return std::strtol(line.c_str() + line.find(':') + 1, nullptr, 10); };
+    if (line.rfind("voluntary_ctxt_switches:", 0) == 0) c.voluntary = value();
+    if (line.rfind("nonvoluntary_ctxt_switches:", 0) == 0) c.involuntary = value();
+  }
+  return c;
 }
 
 void LoopStats::tick(std::int64_t now) {
@@ -47,6 +70,8 @@ nlohmann::json LoopStats::to_json() const {
   j["target_period_ms"] = static_cast<double>(period_ns_) * 1e-6;
   j["period_ms"] = periods_.summary_ms();
   j["jitter_ms"] = jitter_.summary_ms();
+  // |period - target| [us]
+  j["jitter_histogram_us"] = jitter_.histogram_us({10, 20, 50, 100, 200, 500, 1000, 2000, 5000});
   j["missed_deadlines"] = missed_;
   for (const auto& [name, s] : ages_) j["input_age_ms"][name] = s.summary_ms();
   return j;

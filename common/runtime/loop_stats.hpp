@@ -14,6 +14,9 @@ class Samples {
   std::size_t count() const { return v_.size(); }
   // {count, mean, p50, p99, max} in milliseconds.
   nlohmann::json summary_ms() const;
+  // {"edges_us": E, "counts": C}: C[i] samples below E[i] (and at or above E[i-1]), the last
+  // entry of C those at or above E.back().
+  nlohmann::json histogram_us(const std::vector<std::int64_t>& edges_us) const;
 
  private:
   std::vector<std::int64_t> v_;
@@ -36,5 +39,12 @@ class LoopStats {
   long missed_ = 0;
   std::vector<std::pair<std::string, Samples>> ages_;
 };
+
+// This process's context switches so far (/proc/self/status; zeros if unreadable): a wake-up per
+// blocking wait is voluntary, a preemption involuntary (issue 13: wake-ups per step).
+struct ContextSwitches {
+  long voluntary = 0, involuntary = 0;
+};
+ContextSwitches read_context_switches();
 
 }  // namespace blf::runtime

@@ -1,6 +1,7 @@
 #include "outputs.hpp"
 
 #include <cerrno>
+#include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
@@ -61,29 +62,51 @@ void write_file_atomically(const std::filesystem::path& file, const std::string&
 }
 
 void TrajectoryCsv::write(const StepRecord& r) {
+  // One row in a buffer, each double as printf's %.17g would print it (std::to_chars with a
+  // precision is specified so, and is several times faster than the stream): the text, and so
+  // the files' digests, are those of the stream with precision(17) this replaced.
+  row_.clear();
+  auto num = [&](double v) {
+    char buf[32];
+    const auto res = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 17);
+    row_.append(buf, res.ptr);
+  };
+  auto next = [&](double v) {
+    row_ += ',';
+    num(v);
+  };
+  auto v3 = [&](const Vec3& v) {
+    next(v[0]);
+    next(v[1]);
+    next(v[2]);
+  };
   const QuadState& x = *r.state;
-  auto v3 = [&](const Vec3& v) { out_ << ',' << v[0] << ',' << v[1] << ',' << v[2]; };
-  out_ << r.t_s;
+  num(r.t_s);
   v3(x.position_m);
   v3(x.velocity_m_s);
   v3(x.euler_rad);
   v3(x.body_rate_rad_s);
-  for (int k = 0; k < 4; ++k) out_ << ',' << r.rotor_speed_rad_s[k];
+  for (int k = 0; k < 4; ++k) next(r.rotor_speed_rad_s[k]);
   for (const Vec3& p : r.obstacle_position_m) v3(p);
   if (controller_columns_) {
     v3(r.position_terms->e1);
-    out_ << ',' << r.fq_hat << ',' << r.setpoint->thrust_N << ',' << r.setpoint->euler_rad[0] << ','
-         << r.setpoint->euler_rad[1];
-    for (double g : r.position_terms->distance_ratio) out_ << ',' << g;
+    next(r.fq_hat);
+    next(r.setpoint->thrust_N);
+    next(r.setpoint->euler_rad[0]);
+    next(r.setpoint->euler_rad[1]);
+    for (double g : r.position_terms->distance_ratio) next(g);
   }
   if (filter_columns_) {
     const SafetyFilterResult& f = r.position->filter_result();
     v3(r.position_terms->u_N);
     v3(r.position->command_N());
-    out_ << ',' << (f.constrained ? 1 : 0) << ',' << (f.fallback ? 1 : 0) << ',' << f.change_N
-         << ',' << (f.min_barrier_m_s < 1e300 ? f.min_barrier_m_s : 0.0);
+    row_ += f.constrained ? ",1" : ",0";
+    row_ += f.fallback ? ",1" : ",0";
+    next(f.change_N);
+    next(f.min_barrier_m_s < 1e300 ? f.min_barrier_m_s : 0.0);
   }
-  out_ << '\n';
+  row_ += '\n';
+  out_.write(row_.data(), static_cast<std::streamsize>(row_.size()));
   if (!out_)
     throw std::runtime_error("cannot write " + file_.string() + ": " + std::strerror(errno));
 }

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "node/closed_loop.hpp"
 #include "scenario/scenario.hpp"
@@ -24,6 +25,7 @@ class TrajectoryCsv {
  private:
   std::filesystem::path file_;
   std::ofstream out_;
+  std::string row_;  // the row being formatted (kept: no allocation per row)
   bool controller_columns_;
   bool filter_columns_;  // the safety filter's command, when it is enabled
 };

@@ -6,6 +6,7 @@
 
 #include "node/flight.hpp"
 #include "outputs.hpp"
+#include "runtime/loop_stats.hpp"
 
 namespace blf::svc {
 
@@ -303,6 +304,13 @@ void Service::write_stats(nlohmann::json stats) const {
   stats["mode"] = lockstep() ? "lockstep" : "realtime";
   stats["dds_events"] = events_->to_json();
   stats["unexpected_writers"] = events_->unexpected_writers();
+  // Wake-ups per step (issue 13): mostly the blocking waits of the executor on its inputs.
+  const runtime::ContextSwitches cs = runtime::read_context_switches();
+  const double steps = static_cast<double>(std::max<std::uint64_t>(last_step_, 1));
+  stats["context_switches"] = {
+      {"voluntary", cs.voluntary},
+      {"involuntary", cs.involuntary},
+      {"per_plant_step", static_cast<double>(cs.voluntary + cs.involuntary) / steps}};
   write_file_atomically(out_dir_ / (std::string(name()) + ".json"), stats.dump(2) + "\n");
 }
 

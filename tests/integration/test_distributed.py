@@ -225,6 +225,48 @@ class RealTime(unittest.TestCase):
             self.assertIn("VehicleState", m["services"]["position_control"]["loop"]["input_age_ms"])
 
 
+class RealTimeScheduling(unittest.TestCase):
+    """--rt-priority and --pin (docs/realtime.md): the services run SCHED_FIFO on the CPUs asked
+    for, and report their loop jitter as a histogram and their wake-ups per step."""
+
+    def test_fifo_priority_and_pinning_take_effect(self):
+        if subprocess.run(["chrt", "-f", "1", "true"], capture_output=True).returncode != 0:
+            self.skipTest("SCHED_FIFO not permitted here (needs CAP_SYS_NICE)")
+        with tempfile.TemporaryDirectory(prefix="blf_fifo_") as tmp:
+            out = pathlib.Path(tmp)
+            cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"),
+                   str(SCENARIOS / "s1_stationary.yaml"), "--out", tmp, "--domain",
+                   str(fresh_domain()), "--bin-dir", str(BIN), "--mode", "realtime",
+                   "--vendor", "cyclonedds", "--set", "duration_s=3", *REALTIME_S1_OFF_PATH,
+                   "--rt-priority", "20", "--pin", "attitude_control=1"]
+            p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                 text=True)
+            first = p.stdout.readline()
+            while "started" not in first and first:
+                first = p.stdout.readline()
+            names = re.findall(r"(\w+) \(pid (\d+),", first)
+            pids = {n: int(pid) for n, pid in names}
+            self.assertIn("attitude_control", pids, first)
+            deadline = time.monotonic() + 5  # chrt sets it just after its exec, then execs on
+            while time.monotonic() < deadline and any(
+                    os.sched_getscheduler(pid) != os.SCHED_FIFO for pid in pids.values()):
+                time.sleep(0.01)
+            for name, pid in pids.items():
+                self.assertEqual(os.sched_getscheduler(pid), os.SCHED_FIFO, name)
+                self.assertEqual(os.sched_getparam(pid).sched_priority, 20, name)
+            self.assertEqual(os.sched_getaffinity(pids["attitude_control"]), {1})
+            rest, _ = p.communicate(timeout=120)
+            self.assertEqual(p.returncode, 0, first + rest)
+            m = json.loads((out / "metrics.json").read_text())
+            loop = m["services"]["attitude_control"]["loop"]
+            hist = loop["jitter_histogram_us"]
+            self.assertEqual(len(hist["counts"]), len(hist["edges_us"]) + 1)
+            self.assertEqual(sum(hist["counts"]), loop["jitter_ms"]["count"])
+            cs = m["services"]["attitude_control"]["context_switches"]
+            self.assertGreater(cs["voluntary"], 0)
+            self.assertGreater(cs["per_plant_step"], 0)
+
+
 class LauncherFailures(unittest.TestCase):
     def test_crash_mid_run_names_service_and_leaves_nothing(self):
         with tempfile.TemporaryDirectory(prefix="blf_crash_") as tmp:
