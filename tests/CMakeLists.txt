@@ -250,6 +250,8 @@ blf_python_tests(test_fault_matrix faults 300 FaultMatrix.test_small_grid
 set(BLF_REC_TESTS
   Recording.test_every_topic_recorded_without_gaps
   Recording.test_info_lists_topics_counts_and_duration
+  Recording.test_lockstep_log_time_is_simulated_time
+  Recording.test_latency_per_topic_from_the_stamps
   Recording.test_recording_carries_the_scenario_every_service_flew
   Recording.test_export_matches_what_the_plant_published
   Recording.test_foreign_and_truncated_files_are_clear_errors

@@ -64,7 +64,122 @@ std::string u(std::uint64_t v) {
   return std::to_string(v);
 }
 
+// Per schema name of a stamped type: the stamp's state_wall_time_ns of a payload (CdrError if it
+// does not decode).
+using StampReader = long long (*)(std::span<const std::uint8_t> payload);
+template <class T>
+void add_stamp_reader(std::map<std::string, StampReader>& r, const char* type_name) {
+  if constexpr (requires(T m) { m.stamp.state_wall_time_ns; }) {
+    r.emplace(type_name, [](std::span<const std::uint8_t> payload) -> long long {
+      T m;
+      msg::CdrReader rd(payload);
+      msg::decode(rd, m);
+      return m.stamp.state_wall_time_ns;
+    });
+  }
+}
+const std::map<std::string, StampReader>& stamp_readers() {
+  static const std::map<std::string, StampReader> all = [] {
+    std::map<std::string, StampReader> r;
+#define BLF_STAMP(Type, TypeName) add_stamp_reader<msg::Type>(r, TypeName);
+    BLF_FOR_EACH_TOPIC_TYPE_NAME(BLF_STAMP)
+#undef BLF_STAMP
+    return r;
+  }();
+  return all;
+}
+
+Distribution distribution(std::vector<double> v) {
+  Distribution d;
+  d.count = v.size();
+  if (v.empty()) return d;
+  std::sort(v.begin(), v.end());
+  auto at = [&](double q) {
+    return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+  };
+  d.p50_ms = at(0.5);
+  d.p90_ms = at(0.9);
+  d.p99_ms = at(0.99);
+  d.max_ms = v.back();
+  return d;
+}
+
 }  // namespace
+
+std::vector<TopicLatency> latency(mcap::McapReader& reader) {
+  struct Stamped {
+    long long publish_ns, log_ns, state_ns;
+  };
+  std::map<std::uint16_t, std::vector<Stamped>> samples;
+  std::map<std::uint16_t, StampReader> by_channel;
+  const mcap::ScanResult scan = reader.scan([&](const mcap::Message& m) {
+    auto it = by_channel.find(m.channel_id);
+    if (it == by_channel.end()) {
+      const mcap::Channel& ch = reader.channels().at(m.channel_id);
+      const auto schema = reader.schemas().find(ch.schema_id);
+      StampReader f = nullptr;
+      if (schema != reader.schemas().end() && ch.message_encoding == "cdr") {
+        const auto r = stamp_readers().find(schema->second.name);
+        if (r != stamp_readers().end()) f = r->second;
+      }
+      it = by_channel.emplace(m.channel_id, f).first;
+    }
+    if (it->second == nullptr) return;
+    try {
+      samples[m.channel_id].push_back({static_cast<long long>(m.publish_time),
+                                       static_cast<long long>(m.log_time), it->second(m.data)});
+    } catch (const msg::CdrError& e) {
+      throw Error("latency: " + reader.channels().at(m.channel_id).topic +
+                  ": a message does not decode: " + e.what());
+    }
+  });
+  const mcap::Metadata* rec = nullptr;
+  for (const mcap::Metadata& m : scan.metadata) {
+    if (m.name == "recording") rec = &m;
+  }
+  if (rec == nullptr || !rec->metadata.count("monotonic_to_realtime_ns"))
+    throw Error(
+        "latency: no \"recording\" metadata with the clock offset (not the recorder's, or "
+        "recorded before blf_rec latency existed)");
+  long long offset = 0;
+  try {
+    offset = std::stoll(rec->metadata.at("monotonic_to_realtime_ns"));
+  } catch (const std::exception&) {
+    throw Error("latency: the recording's monotonic_to_realtime_ns is not a number");
+  }
+  const auto log_time = rec->metadata.find("log_time");
+  const bool reception = log_time != rec->metadata.end() && log_time->second == "reception";
+  std::vector<TopicLatency> out;
+  for (const auto& [id, v] : samples) {
+    std::vector<double> age, hop;
+    for (const Stamped& x : v) {
+      age.push_back(static_cast<double>(x.publish_ns - (x.state_ns + offset)) * 1e-6);
+      if (reception) hop.push_back(static_cast<double>(x.log_ns - x.publish_ns) * 1e-6);
+    }
+    out.push_back({reader.channels().at(id).topic, distribution(std::move(age)),
+                   distribution(std::move(hop))});
+  }
+  return out;
+}
+
+std::string format_latency(const std::string& file, const std::vector<TopicLatency>& rows) {
+  std::string out = file + ": latency per topic [ms], from the stamps\n";
+  out += "  state age: publish time - the wall time of the VehicleState it derives from\n";
+  out += "  hop: reception - publish time (real-time recordings)\n";
+  appendf(out, "%-24s %8s %9s %9s %9s %9s   %9s %9s\n", "topic", "samples", "age p50", "age p90",
+          "age p99", "age max", "hop p50", "hop p99");
+  for (const TopicLatency& r : rows) {
+    const Distribution& a = r.state_age;
+    appendf(out, "%-24s %8llu %9.3f %9.3f %9.3f %9.3f", r.topic.c_str(),
+            static_cast<unsigned long long>(a.count), a.p50_ms, a.p90_ms, a.p99_ms, a.max_ms);
+    if (r.hop.count > 0) {
+      appendf(out, "   %9.3f %9.3f\n", r.hop.p50_ms, r.hop.p99_ms);
+    } else {
+      out += "           -         -\n";
+    }
+  }
+  return out;
+}
 
 Summary summarize(mcap::McapReader& reader) {
   const mcap::ScanResult s = reader.scan();

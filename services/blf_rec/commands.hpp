@@ -47,6 +47,26 @@ Summary summarize(const std::string& path);
 // What `blf_rec info` prints.
 std::string format_summary(const std::string& file, const Summary& s);
 
+// ---- latency: per topic, from the stamps (docs/recording.md)
+
+struct Distribution {
+  std::uint64_t count = 0;
+  double p50_ms = 0, p90_ms = 0, p99_ms = 0, max_ms = 0;
+};
+struct TopicLatency {
+  std::string topic;
+  // publish time - the wall time of the VehicleState the sample derives from: the latency
+  // accumulated along the chain up to this topic's writer (needs the recording's clock offset)
+  Distribution state_age;
+  // log time - publish time: this one hop, writer to recorder (real-time recordings only, whose
+  // log time is the reception time)
+  Distribution hop;
+};
+// Every stamped topic of a blfnav recording. Throws rec::Error if the recording lacks its
+// "recording" metadata (made before it was kept).
+std::vector<TopicLatency> latency(mcap::McapReader& reader);
+std::string format_latency(const std::string& file, const std::vector<TopicLatency>& rows);
+
 // ---- export: one CSV per topic, one column per field of its recorded type
 
 // The schema names (e.g. "blf_msgs::VehicleState") export can decode ("cdr" channels only).

@@ -233,6 +233,8 @@ int main(int argc, char** argv) {
   std::string file, out, topics;
   auto* info_cmd = app.add_subcommand("info", "Topics, types, counts, rates and duration");
   info_cmd->add_option("file", file, "MCAP file")->required();
+  auto* lat = app.add_subcommand("latency", "Per topic, the latency distribution from the stamps");
+  lat->add_option("file", file, "MCAP file")->required();
   auto* exp = app.add_subcommand("export", "One CSV per topic, one column per field");
   exp->add_option("file", file, "MCAP file")->required();
   exp->add_option("--out", out, "Output folder")->required();
@@ -267,6 +269,11 @@ int main(int argc, char** argv) {
   try {
     if (*info_cmd) {
       std::fputs(rec::format_summary(file, rec::summarize(file)).c_str(), stdout);
+      return 0;
+    }
+    if (*lat) {
+      mcap::McapReader reader(file);
+      std::fputs(rec::format_latency(file, rec::latency(reader)).c_str(), stdout);
       return 0;
     }
     if (*exp) {

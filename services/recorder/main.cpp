@@ -1,13 +1,18 @@
 // recorder: subscribes to every topic of the system (raw CDR, either vendor) and writes one MCAP
 // file: one omgidl schema per type (the IDL text), one channel per topic with its QoS in the
-// metadata, the payloads exactly as received (message encoding "cdr"), log time = reception and
-// publish time = the writer's source timestamp, zstd chunks, summary and index at close.
+// metadata, the payloads exactly as received (message encoding "cdr"), zstd chunks, summary and
+// index at close. Publish time is the writer's source timestamp (wall clock). Log time is, in
+// lockstep, the sample's simulated time (its stamp; a sample without one takes the newest seen),
+// as use_sim_time gives in ROS 2, so a viewer's timeline and `blf_rec info`'s rates follow the
+// flight; in real time it is the reception time. The "recording" metadata says which.
 // It flushes (closes the open chunk and fflush-es) every --flush-ms, so a SIGKILL loses at most
 // the samples of the last --flush-ms; `blf_rec recover` rebuilds a readable file from the rest.
 // It fsyncs only at close: a crash of the whole machine can lose more.
 // Per topic and per writer (its DataWriter GUID) it counts what it received against the writer's
 // sequence numbers and reports gaps: a second writer on a topic is tracked as its own stream.
 #include <array>
+#include <cmath>
+#include <ctime>
 #include <map>
 
 #include "common/service.hpp"
@@ -68,8 +73,10 @@ struct Channel {
     }
     return j;
   }
-  // Decodes `sample` into the topic's struct and returns (writer key, sequence), if it has one.
-  std::function<std::optional<std::pair<std::uint64_t, std::uint64_t>>(bus::CdrSample&, bool&)>
+  // Decodes `sample` into the topic's struct and returns (writer key, sequence), if it has one;
+  // `sim_time_s` gets the sample's simulated time, or stays as it was if it has none.
+  std::function<std::optional<std::pair<std::uint64_t, std::uint64_t>>(bus::CdrSample&, bool&,
+                                                                       double& sim_time_s)>
       take;
 };
 
@@ -94,10 +101,16 @@ template <class T>
 void bind(Channel& c, bus::Participant& p, const bus::QosProfile& q) {
   c.reader = p.make_cdr_reader(bus::TopicOf<T>::id, q);
   auto* r = c.reader.get();
-  c.take = [r](bus::CdrSample& s, bool& got) {
+  c.take = [r](bus::CdrSample& s, bool& got, double& sim_time_s) {
     T m;
     got = r->take(s, &m);
-    return got ? sequence_of(m) : std::nullopt;
+    if (!got) return std::optional<std::pair<std::uint64_t, std::uint64_t>>{};
+    if constexpr (requires { m.stamp.sim_time_s; }) {
+      sim_time_s = m.stamp.sim_time_s;
+    } else if constexpr (requires { m.last_sim_time_s; }) {
+      sim_time_s = std::max(sim_time_s, m.last_sim_time_s);
+    }
+    return sequence_of(m);
   };
 }
 
@@ -155,6 +168,24 @@ int main(int argc, char** argv) {
                        {"overrides", overrides},
                        {"digest", digest}}});
     }
+    // How to read the timestamps (docs/recording.md): the wall clock the flight began at is kept
+    // here, and in every message's publish time.
+    {
+      timespec now{};
+      clock_gettime(CLOCK_REALTIME, &now);
+      const std::int64_t offset =  // stamps' state_wall_time_ns are CLOCK_MONOTONIC
+          static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec -
+          runtime::monotonic_ns();
+      const std::string lockstep = s.lockstep() ? "lockstep" : "realtime";
+      w.add_metadata(mcap::Metadata{
+          "recording",
+          {{"mode", lockstep},
+           {"log_time", s.lockstep() ? "simulated" : "reception"},
+           {"publish_time", "source (wall clock)"},
+           {"wall_time_start_ns",
+            std::to_string(static_cast<long long>(now.tv_sec) * 1'000'000'000 + now.tv_nsec)},
+           {"monotonic_to_realtime_ns", std::to_string(offset)}}});
+    }
     std::vector<Channel> channels;
     const std::string idl = msg::kIdlText;
     const std::string wanted = "," + only + ",";
@@ -195,18 +226,26 @@ int main(int argc, char** argv) {
     const std::int64_t start = runtime::monotonic_ns();
     std::int64_t last_flush = start, last_sample = start;
     bus::CdrSample sample;
+    const bool sim_log_time = s.lockstep();
+    double sim_time_s = 0.0;  // the newest simulated time seen (lockstep log times)
     auto drain_all = [&] {
       bool any = false;
       for (Channel& c : channels) {
         bool got = true;
         while (true) {
-          const auto seq = c.take(sample, got);
+          double t = sim_time_s;
+          const auto seq = c.take(sample, got, t);
           if (!got) break;
           any = true;
           count(c, sample, seq);
           c.payload_bytes += sample.bytes.size();
-          w.write_message(c.mcap_channel, static_cast<std::uint32_t>(c.received),
-                          static_cast<std::uint64_t>(sample.reception_time_ns),
+          // A finite, non-negative simulated time (a refused sample may carry any: the newest).
+          if (std::isfinite(t) && t >= 0.0 && t < 1e9) sim_time_s = std::max(sim_time_s, t);
+          const std::uint64_t log_time =
+              sim_log_time ? static_cast<std::uint64_t>(std::llround(
+                                 (std::isfinite(t) && t >= 0.0 && t < 1e9 ? t : sim_time_s) * 1e9))
+                           : static_cast<std::uint64_t>(sample.reception_time_ns);
+          w.write_message(c.mcap_channel, static_cast<std::uint32_t>(c.received), log_time,
                           static_cast<std::uint64_t>(sample.source_time_ns), sample.bytes);
         }
       }

@@ -3,6 +3,7 @@ replay, through the real processes (loopback only)."""
 import json
 import os
 import pathlib
+import re
 import subprocess
 import sys
 import tempfile
@@ -79,6 +80,39 @@ class Recording(unittest.TestCase):
         status = rows(csv_dir / "ServiceStatus.csv")
         self.assertGreater(len(status), 5)
         self.assertEqual({f"{int(r['scenario_digest']):016x}" for r in status}, {digest})
+
+    def test_lockstep_log_time_is_simulated_time(self):
+        """As use_sim_time in ROS 2: a viewer's timeline and info's rates follow the flight (5 s at
+        1 kHz), not the wall clock the lockstep ran at; the wall time is in the publish time and
+        the "recording" metadata."""
+        rc, out = rec("info", self.mcap)
+        self.assertEqual(rc, 0, out)
+        rate = float(re.search(r"VehicleState\s+blf_msgs::VehicleState\s+\d+\s+([\d.]+)", out)[1])
+        self.assertAlmostEqual(rate, 1000.0, delta=1.0)
+        self.assertRegex(out, r"in \d+ chunks, 5\.000 s,")
+        csv_dir = self.out / "time_csv"
+        rc, text = rec("export", self.mcap, "--out", csv_dir, "--topics", "VehicleState")
+        self.assertEqual(rc, 0, text)
+        for r in rows(csv_dir / "VehicleState.csv")[:50]:
+            self.assertEqual(int(r["log_time_ns"]), round(float(r["stamp.sim_time_s"]) * 1e9))
+            self.assertGreater(int(r["publish_time_ns"]), 1_600_000_000 * 10**9)  # wall clock
+        self.assertIn("metadata 'recording'", out)
+
+    def test_latency_per_topic_from_the_stamps(self):
+        rc, out = rec("latency", self.mcap)
+        self.assertEqual(rc, 0, out)
+        table = {l.split()[0]: l.split()[1:] for l in out.splitlines()[4:] if l.strip()}
+        for topic in ("VehicleState", "AttitudeSetpoint", "ThrustTorque", "RotorCommand"):
+            self.assertIn(topic, table, out)
+            count, p50, p90, p99, mx = (float(x) for x in table[topic][:5])
+            self.assertGreater(count, 0)
+            self.assertTrue(0 <= p50 <= p90 <= p99 <= mx, (topic, table[topic]))
+        # The chain adds up: a rotor command is published after the state it answers, later than
+        # the state's own publication, and lockstep has no hop column (log time is simulated).
+        self.assertLess(float(table["VehicleState"][1]), float(table["RotorCommand"][1]))
+        self.assertEqual(table["RotorCommand"][5:], ["-", "-"])
+        rc, out = rec("latency", ROOT / "tests" / "CMakeLists.txt")
+        self.assertNotEqual(rc, 0)
 
     def test_info_lists_topics_counts_and_duration(self):
         rc, out = rec("info", self.mcap)
