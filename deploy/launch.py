@@ -20,6 +20,7 @@ import ctypes
 import json
 import os
 import pathlib
+import shutil
 import signal
 import subprocess
 import sys
@@ -92,6 +93,10 @@ def parse_args(argv):
                    help="DDS-Security: each service authenticates with its own enclave of "
                         "KEYSTORE (default out/keystore, made by deploy/keystore.sh if missing); "
                         "docs/security.md")
+    p.add_argument("--transport", choices=["udp", "shm"], default="udp",
+                   help="udp (default) or shm: shared memory between processes of one vendor "
+                        "(Fast DDS SHM and data sharing; Cyclone DDS iceoryx, for which the "
+                        "launcher starts and stops iox-roudi); docs/dds.md")
     p.add_argument("--rt-priority", type=int, default=0, metavar="P",
                    help="real time: run the flight's services SCHED_FIFO at priority P (1-98, "
                         "through chrt; needs CAP_SYS_NICE); off by default")
@@ -197,11 +202,16 @@ MIXED_SECURE_REASON = ("Fast DDS 2.9 and Cyclone DDS 0.10 do not authenticate ea
 HEARTBEAT_SILENCE_S = 3.0  # ServiceStatus beats at 1 Hz: three missed beats
 
 
-def dds_environment():
+def dds_environment(transport="udp"):
     env = dict(os.environ)
-    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(ROOT / "deploy/dds/fastdds_loopback.xml")
+    suffix = "_shm" if transport == "shm" else ""
+    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(ROOT / f"deploy/dds/fastdds_loopback{suffix}.xml")
     env["SKIP_DEFAULT_XML_FILE"] = "1"
-    env["CYCLONEDDS_URI"] = "file://" + str(ROOT / "deploy/dds/cyclonedds_loopback.xml")
+    env["CYCLONEDDS_URI"] = "file://" + str(ROOT / f"deploy/dds/cyclonedds_loopback{suffix}.xml")
+    if transport == "shm":
+        env["BLF_SHARED_MEMORY"] = "1"
+    else:
+        env.pop("BLF_SHARED_MEMORY", None)
     return env
 
 
@@ -232,7 +242,8 @@ class Launcher:
         self.interrupted = False
         self.bin = pathlib.Path(args.bin_dir)
         self.out = pathlib.Path(args.out)
-        self.env = dds_environment()
+        self.env = dds_environment(args.transport)
+        self.roudi = None  # iox-roudi, for Cyclone DDS on shared memory
         self.keystore = pathlib.Path(args.secure).resolve() if args.secure is not None else None
         self.status = {}  # service -> its latest ServiceStatus (a dict, from blf_status)
         # Only this flight's statuses count: another flight on the domain has another digest.
@@ -335,8 +346,39 @@ class Launcher:
         self.a.only = [s for s in self.a.only if s not in grounded]
         self.a.vendors = {s: v for s, v in self.a.vendors.items() if s not in grounded}
 
+    def start_roudi(self):
+        """--transport shm with a Cyclone DDS service: iceoryx's RouDi first (a Cyclone
+        participant on iceoryx blocks until one runs), tracked by PID and stopped last."""
+        if self.a.transport != "shm" or "cyclonedds" not in self.a.vendors.values():
+            return
+        exe = shutil.which("iox-roudi")
+        if exe is None:
+            raise RuntimeError("--transport shm needs iox-roudi (Debian package iceoryx; "
+                               "deploy/setup.sh installs it)")
+        log = open(self.out / "iox-roudi.log", "w")
+        self.roudi = subprocess.Popen([exe, "-l", "info"], stdout=log, stderr=subprocess.STDOUT,
+                                      preexec_fn=die_with_parent)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and self.roudi.poll() is None:
+            if "RouDi is ready for clients" in (self.out / "iox-roudi.log").read_text(errors="replace"):
+                self.say(f"iox-roudi ready (pid {self.roudi.pid})")
+                return
+            time.sleep(0.05)
+        raise RuntimeError("iox-roudi did not come up: " + self.tail("iox-roudi"))
+
+    def stop_roudi(self):
+        if self.roudi is None or self.roudi.poll() is not None:
+            return
+        self.roudi.terminate()
+        try:
+            self.roudi.wait(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            self.roudi.kill()
+            self.roudi.wait()
+
     def start(self):
         self.started_at = time.time()
+        self.start_roudi()
         ready = self.out / "ready"  # the services' ready files, for tools without DDS
         ready.mkdir(parents=True, exist_ok=True)
         for f in ready.iterdir():
@@ -612,6 +654,7 @@ class Launcher:
         if plant.exists():
             merged = json.loads(plant.read_text())
         merged["deployment"] = {"mode": self.a.mode, "vendors": self.a.vendors,
+                                "transport": self.a.transport,
                                 "launcher_exit_code": rc, "lost": self.lost,
                                 # negative: ended by that signal (Popen's convention)
                                 "exit_codes": {n: p.returncode for n, p in self.procs.items()}}
@@ -689,6 +732,7 @@ def main(argv):
             launcher.say("interrupted; stopping every service")
             rc = 130
         launcher.stop_all()
+        launcher.stop_roudi()  # after every participant: they deregister from it
         if not launcher.merge_metrics(rc) and rc == 0:
             rc = 2
     launcher.print_summary()

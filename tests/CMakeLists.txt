@@ -156,6 +156,13 @@ set(BLF_PY_TESTS
   ServiceGuards.test_refuses_without_the_fast_dds_profile
   ServiceGuards.test_expect_must_be_the_scenarios_flight)
 blf_python_tests(test_distributed distributed 400 ${BLF_PY_TESTS})
+# One iox-roudi per machine: the shared-memory flights take turns.
+blf_python_tests(test_distributed distributed 400
+  LockstepSharedMemory.test_fastdds LockstepSharedMemory.test_cyclonedds
+  LockstepSharedMemory.test_mixed)
+set_tests_properties(distributed.LockstepSharedMemory.test_fastdds
+  distributed.LockstepSharedMemory.test_cyclonedds distributed.LockstepSharedMemory.test_mixed
+  PROPERTIES RESOURCE_LOCK iox_roudi)
 
 # ServiceStatus: blf_status, the launcher's progress, the scenario digest check.
 blf_python_tests(test_status distributed 120

@@ -1,6 +1,8 @@
 #include "common/executor.hpp"
 
 #include <cmath>
+#include <cstdlib>
+#include <string_view>
 
 #include "node/inprocess_executor.hpp"
 #include "sim/report.hpp"
@@ -104,8 +106,19 @@ void Executor::start() {
       }
       return names;
     };
+    // On iceoryx (Cyclone DDS 0.10, shared memory) a subscriber that joins late does not get the
+    // transient-local history (its request exceeds the publisher's capacity): the mission is
+    // repeated once a second until every peer is ready. It is the same sample each time.
+    const char* shm = std::getenv("BLF_SHARED_MEMORY");
+    const bool repeat_mission = shm != nullptr && std::string_view(shm) == "1";
+    std::int64_t mission_sent_ns = runtime::monotonic_ns();
     s_.wait_for(
         [&] {
+          if (repeat_mission && runtime::monotonic_ns() - mission_sent_ns > 1'000'000'000) {
+            mission_sent_ns = runtime::monotonic_ns();
+            node_.mission(context(0, 0.0), links_.outbox());
+            ports_.write(links_.outbox());
+          }
           msg::ServiceStatus st;
           while (status->take(st)) {
             const char* n = topo.name_of(st.service);

@@ -118,6 +118,23 @@ class LockstepS3(LockstepScenario, unittest.TestCase):
         self.assertLess(o3["exit_time_s"], 0.5)
 
 
+class LockstepSharedMemory(LockstepScenario, unittest.TestCase):
+    """--transport shm (docs/dds.md, "Shared memory"): S1 on Fast DDS SHM with data sharing, on
+    Cyclone DDS with iceoryx (the launcher runs iox-roudi), and mixed, each bitwise the in-process
+    flight; RouDi is gone afterwards and leaves nothing in /dev/shm."""
+    scenario = "s1_stationary.yaml"
+    domain = DOMAIN_BASE + 40
+    deployments = {name: args + ["--transport", "shm"] for name, args in DEPLOYMENTS.items()}
+
+    def fly(self, deployment):
+        before = {p.name for p in pathlib.Path("/dev/shm").iterdir()}
+        m = super().fly(deployment)
+        self.assertEqual(m["deployment"]["transport"], "shm")
+        left = {p.name for p in pathlib.Path("/dev/shm").iterdir()} - before
+        self.assertEqual({n for n in left if "iceoryx" in n or n.startswith("fastrtps")}, set())
+        return m
+
+
 class LockstepSafetyFilter(LockstepScenario, unittest.TestCase):
     """S3 at thrust-to-weight 3 with the safety filter (docs/safety_filter.md): the start inside a
     sphere, rotor saturation and the filter's constraints, bitwise across vendors."""

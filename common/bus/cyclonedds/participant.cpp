@@ -99,11 +99,15 @@ void check_config() {
   // Receive sockets on the configured interface's address, not 0.0.0.0 (bind_pin.hpp).
   if (const std::string ip = cyclonedds::configured_ipv4(config_text(env)); !ip.empty())
     cyclonedds::pin_wildcard_binds(ip);
+  // iceoryx blocks at start without a running iox-roudi: only when asked for, which the
+  // launcher does after it has started one (BLF_SHARED_MEMORY=1; docs/dds.md).
+  const char* shm = std::getenv("BLF_SHARED_MEMORY");
+  const bool shm_ok = shm != nullptr && std::string_view(shm) == "1";
   for (auto i = cfg.find("<sharedmemory>"); i != std::string::npos;
        i = cfg.find("<sharedmemory>", i + 1)) {
-    if (cfg.substr(i, cfg.find("</sharedmemory>", i) - i).find("<enable>true") !=
-        std::string::npos) {
-      refuse("enables shared memory (iceoryx)");
+    if (!shm_ok && cfg.substr(i, cfg.find("</sharedmemory>", i) - i).find("<enable>true") !=
+                       std::string::npos) {
+      refuse("enables shared memory (iceoryx) without BLF_SHARED_MEMORY=1 and a running iox-roudi");
     }
   }
 }

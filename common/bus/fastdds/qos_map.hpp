@@ -14,8 +14,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "bus/bus.hpp"
 
@@ -57,6 +59,12 @@ inline bool in_named_network_namespace() {
 
 // Refuses a default participant QoS that could put traffic off the machine; "" when pinned.
 // A whitelist address other than loopback is accepted only inside such a namespace.
+// $BLF_SHARED_MEMORY=1 (the launcher's shared-memory transport, docs/dds.md): data sharing on.
+inline bool shared_memory_requested() {
+  const char* v = std::getenv("BLF_SHARED_MEMORY");
+  return v != nullptr && std::string_view(v) == "1";
+}
+
 inline std::string loopback_problem(const dds::DomainParticipantQos& q) {
   if (q.transport().use_builtin_transports)
     return "its default participant profile still uses the builtin transports (every interface "
@@ -93,10 +101,15 @@ void map_common(const QosProfile& p, Q& q) {
   if (p.deadline) q.deadline().period = to_duration(*p.deadline);
   q.liveliness().kind = dds::AUTOMATIC_LIVELINESS_QOS;
   if (p.liveliness_lease) q.liveliness().lease_duration = to_duration(*p.liveliness_lease);
-  // Same-host data sharing would bypass the transports the loopback profile pins (and leave
-  // segments in /dev/shm when a process is killed); all traffic goes through the profile's
-  // transports instead. Both endpoint kinds must agree, so it is off on both.
-  q.data_sharing().off();
+  // Same-host data sharing bypasses the transports the loopback profile pins (and leaves
+  // segments in /dev/shm when a process is killed), so by default all traffic goes through the
+  // profile's transports. With shared memory asked for (shared_memory_requested()), Fast DDS
+  // decides per pair (automatic: bounded types, same host). Both endpoint kinds must agree.
+  if (shared_memory_requested()) {
+    q.data_sharing().automatic();
+  } else {
+    q.data_sharing().off();
+  }
 }
 
 inline dds::DataWriterQos writer_qos(dds::Publisher& pub, const QosProfile& p) {
