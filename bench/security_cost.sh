@@ -28,7 +28,7 @@ cleanup() {
   rm -rf -- "$work"
 }
 trap cleanup EXIT
-"$root/deploy/keystore.sh" "$work/keystore" >/dev/null
+"$root/deploy/keystore.sh" "$work/keystore" --tools >/dev/null  # blf_bus_latency's enclave
 export FASTRTPS_DEFAULT_PROFILES_FILE=$root/deploy/dds/fastdds_loopback.xml SKIP_DEFAULT_XML_FILE=1
 export CYCLONEDDS_URI=file://$root/deploy/dds/cyclonedds_loopback.xml
 domain=$((150 + RANDOM % 50))

@@ -8,15 +8,18 @@
 #       cert.pem key.pem identity_ca.cert.pem permissions_ca.cert.pem
 #       governance.p7s permissions.xml permissions.p7s
 #
-# Usage: deploy/keystore.sh KEYSTORE [--force] [--protection TOPIC=KIND ...]
-#   --force          replace an existing keystore (otherwise it is an error)
+# Usage: deploy/keystore.sh KEYSTORE [--force] [--tools] [--protection TOPIC=KIND ...]
+#   --force          replace an existing keystore, once the new one is complete
+#   --tools          also enclaves for blf_rec (replay: writes every topic) and blf_bus_latency
+#                    (bench): for a bench keystore, never a vehicle's
 #   --protection     the data protection of one topic, NONE, SIGN or ENCRYPT
 #                    (the defaults are in deploy/security_policy.py)
-# The launcher selects an enclave per service: deploy/launch.sh --secure KEYSTORE.
+# The launcher selects an enclave per service: deploy/launch.sh --secure KEYSTORE. Move
+# private/ off the vehicle once the keystore is made: who reads the CA key can mint identities.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 [ $# -ge 1 ] || usage
 store=$1
 shift
@@ -25,6 +28,7 @@ policy_args=()
 while [ $# -gt 0 ]; do
   case $1 in
     --force) force=1 ;;
+    --tools) policy_args+=(--tools) ;;
     --protection) [ $# -ge 2 ] || usage; policy_args+=(--protection "$2"); shift ;;
     -h | --help) usage ;;
     *) echo "keystore: unknown option $1" >&2; usage ;;
@@ -32,12 +36,9 @@ while [ $# -gt 0 ]; do
   shift
 done
 command -v openssl >/dev/null || { echo "keystore: openssl not found (deploy/setup.sh installs it)" >&2; exit 2; }
-if [ -e "$store" ]; then
-  if [ $force -eq 0 ]; then
-    echo "keystore: $store exists; pass --force to replace it" >&2
-    exit 2
-  fi
-  rm -rf -- "$store"
+if [ -e "$store" ] && [ $force -eq 0 ]; then
+  echo "keystore: $store exists; pass --force to replace it" >&2
+  exit 2
 fi
 
 # Everything is made in a temporary folder next to the keystore and renamed at the end: an
@@ -66,7 +67,7 @@ python3 "$here/security_policy.py" "$work/policy" "${policy_args[@]}"
 cp "$work/policy/governance.xml" "$work/enclaves/governance.xml"
 sign "$work/enclaves/governance.xml" "$work/enclaves/governance.p7s"
 
-enclaves=$(python3 "$here/security_policy.py" --list "$work/policy")
+enclaves=$(python3 "$here/security_policy.py" --list "$work/policy" "${policy_args[@]}")
 serial=1
 for name in $enclaves; do
   d="$work/enclaves/$name"
@@ -85,6 +86,8 @@ for name in $enclaves; do
 done
 rm -rf "$work/policy" "$work/openssl.err"
 chmod 755 "$work" "$work/public" "$work/enclaves"
+# Only now is an old keystore replaced (--force): a failure above leaves it as it was.
+[ -e "$store" ] && rm -rf -- "$store"
 mv -- "$work" "$store"
 trap - EXIT
 echo "keystore: $store: a CA and $(echo $enclaves | wc -w) enclaves ($enclaves)"

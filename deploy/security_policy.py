@@ -6,7 +6,7 @@ from the topology manifest of idl/blf_msgs.idl (the same data the launcher and t
 use), so a topic or node added there is covered here without a second list
 (docs/security.md). Usage:
 
-    security_policy.py OUT_DIR [--protection NAME=KIND ...]
+    security_policy.py OUT_DIR [--protection NAME=KIND ...] [--tools]
 
 writes OUT_DIR/governance.xml and OUT_DIR/<enclave>.permissions.xml for every enclave.
 """
@@ -34,14 +34,15 @@ PROTECTION.update({"NavigationGoal": "ENCRYPT", "ObstacleTrack": "ENCRYPT"})
 KINDS = ("NONE", "SIGN", "ENCRYPT")
 
 
-def enclaves():
+def enclaves(tools=False):
     """{enclave: (topics it may publish, topics it may subscribe)}, from the manifest.
 
     A flight node publishes its own topics and every "*" topic (ServiceStatus, BarrierClearance),
     and subscribes to what it reads. The recorder subscribes to everything and publishes only its
-    ServiceStatus heartbeat, which the launcher supervises. The tools: blf_status reads
-    ServiceStatus; blf_rec replays every topic; blf_bus_latency (bench/) plays both ends of a
-    VehicleState to RotorCommand hop."""
+    ServiceStatus heartbeat, which the launcher supervises. blf_status reads ServiceStatus.
+    `tools` (keystore.sh --tools) adds two that can write what a flight node writes, so they are
+    for a bench or replay keystore, never a vehicle's: blf_rec replays every topic, and
+    blf_bus_latency (bench/) plays both ends of a VehicleState to RotorCommand hop."""
     out = {}
     for node in FLIGHT:
         pub = [t["name"] for t in MANIFEST["topics"] if t["writer"] in (node, "*")]
@@ -50,8 +51,10 @@ def enclaves():
         out[node] = (pub, sub)
     out["recorder"] = (["ServiceStatus"], list(TOPICS))
     out["blf_status"] = ([], ["ServiceStatus"])
-    out["blf_rec"] = (list(TOPICS), ["ServiceStatus"])
-    out["blf_bus_latency"] = (["VehicleState", "RotorCommand"], ["VehicleState", "RotorCommand"])
+    if tools:
+        out["blf_rec"] = (list(TOPICS), ["ServiceStatus"])
+        out["blf_bus_latency"] = (["VehicleState", "RotorCommand"],
+                                  ["VehicleState", "RotorCommand"])
     return out
 
 
@@ -151,6 +154,8 @@ def main(argv):
     p.add_argument("--protection", action="append", default=[], metavar="TOPIC=KIND",
                    help="data protection of one topic: NONE, SIGN or ENCRYPT")
     p.add_argument("--list", action="store_true", help="print the enclaves' names and stop")
+    p.add_argument("--tools", action="store_true",
+                   help="also blf_rec (replay) and blf_bus_latency: a bench keystore only")
     a = p.parse_args(argv)
     for item in a.protection:
         topic, _, kind = item.partition("=")
@@ -159,13 +164,13 @@ def main(argv):
                     f"{', '.join(TOPICS)} and KIND one of {', '.join(KINDS)}")
         PROTECTION[topic] = kind
     if a.list:
-        print(" ".join(enclaves()))
+        print(" ".join(enclaves(a.tools)))
         return 0
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "governance.xml").write_text(governance())
     now = datetime.datetime.now(datetime.timezone.utc)
-    for name, (pub, sub) in enclaves().items():
+    for name, (pub, sub) in enclaves(a.tools).items():
         (out / f"{name}.permissions.xml").write_text(permissions(name, pub, sub, now))
     return 0
 

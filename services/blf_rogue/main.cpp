@@ -8,6 +8,7 @@
 // presents that enclave's identity (docs/security.md): a writer its permissions do not allow is
 // refused, and it says so on stdout and exits 3.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -110,12 +111,16 @@ int run(bus::Participant& p, bus::TimingMode mode, Kind kind, long count, double
   }
   const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / rate_hz));
   long written = 0;
+  int matched_max = 0;  // the most readers it ever reached: 0 means none took a sample
   for (; written < count && !runtime::stop_requested(); ++written) {
     w.write(bad_sample<T>(kind, static_cast<std::uint64_t>(written)));
+    matched_max = std::max(matched_max, w.matched_readers());
     std::this_thread::sleep_for(period);
   }
-  std::printf("{\"rogue\": \"%s\", \"written\": %ld, \"matched_readers\": %d}\n",
-              bus::TopicOf<T>::name, written, w.matched_readers());
+  std::printf(
+      "{\"rogue\": \"%s\", \"written\": %ld, \"matched_readers\": %d, "
+      "\"matched_readers_max\": %d}\n",
+      bus::TopicOf<T>::name, written, w.matched_readers(), matched_max);
   return 0;
 }
 

@@ -46,7 +46,12 @@ struct Channel {
   std::uint64_t payload_bytes = 0;  // CDR payloads as received, encapsulation included [B]
   struct Span {
     std::uint64_t first, last, count;
-    std::uint64_t missing() const { return (last - first + 1) - count; }
+    // Never wraps: a stream whose numbers repeat (two writers under one key, e.g. a GUID
+    // Cyclone could no longer look up) counts as complete rather than as 10^19 missing.
+    std::uint64_t missing() const {
+      const std::uint64_t span = last - first + 1;
+      return count >= span ? 0 : span - count;
+    }
   };
   using Guid = std::array<std::uint8_t, 16>;
   // (writer GUID, stream key: vehicle and service) -> sequence numbers seen

@@ -1,8 +1,8 @@
-// libFuzzer target for the CDR decoding of every topic at a reader (docs/security.md, "Hostile
-// input"). The first byte picks the topic; the rest is the payload as it would arrive, with its
-// encapsulation header. Each input goes through all three decoders of reader_decode.hpp and the
-// reader's validation (common/node/input_check.hpp). Never a crash, a sanitizer report, a leak or
-// a hang, and:
+// libFuzzer target for the CDR decoding of every topic at a reader (docs/faults.md, "Validated
+// inputs"). The first byte picks the topic; the rest is the payload as it would arrive, with its
+// encapsulation header. Each input goes through all three decoders of common/bus/reader_decode.hpp
+// and the reader's validation (common/node/input_check.hpp). Never a crash, a sanitizer report, a
+// leak or a hang, and:
 //  - a payload both vendors decode reads the same on both (a mixed flight sees one value);
 //  - a payload Cyclone decodes, the project's own decoder (blf_rec export) reads the same;
 //  - a sample of a topic some node reads (idl/blf_msgs.idl) that the validation accepts has no
@@ -12,11 +12,11 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "bus/reader_decode.hpp"
 #include "bus/topics.hpp"
 #include "cdr_codec.hpp"
 #include "node/input_check.hpp"
 #include "node/topology.hpp"
-#include "reader_decode.hpp"
 
 namespace {
 

@@ -67,7 +67,7 @@ fi
 # reader_cdr: the vendors' generated type support, compiled here with the same flags.
 rstamp=$out/built_reader.stamp
 if [ "$target" = reader_cdr ] && { [ ! -f "$rstamp" ] || [ ! -x "$out/reader_cdr_fuzz" ] ||
-   [ -n "$(find "$root/idl" "$here" "$root/common/node" "$root/common/bus/fastdds/cdr_type.hpp" \
+   [ -n "$(find "$root/idl" "$here" "$root/common/node" "$root/common/bus" \
            -type f -newer "$rstamp" | head -1)" ]; }; then
   echo "run_fuzz: building reader_cdr"
   rm -f "$rstamp"
@@ -81,10 +81,10 @@ if [ "$target" = reader_cdr ] && { [ ! -f "$rstamp" ] || [ ! -x "$out/reader_cdr
   rflags=("${flags[@]}" -isystem /usr/include/eigen3 -fsanitize=fuzzer-no-link)
   $ccache "$cxx" "${rflags[@]}" -I"$out/gen_fastdds" -c "$out/gen_fastdds/blf_msgs.cxx" -o "$o/fast_types.o"
   $ccache "$cxx" "${rflags[@]}" -I"$out/gen_fastdds" -c "$out/gen_fastdds/blf_msgsPubSubTypes.cxx" -o "$o/fast_pubsub.o"
-  $ccache "$cxx" "${rflags[@]}" -I"$out/gen_fastdds" -c "$here/reader_decode_fastdds.cpp" -o "$o/fast_decode.o"
+  $ccache "$cxx" "${rflags[@]}" -I"$out/gen_fastdds" -c "$root/common/bus/fastdds/reader_decode.cpp" -o "$o/fast_decode.o"
   ${cxx%++} -g -O1 -fsanitize=address,undefined,fuzzer-no-link -I"$out/gen_cyclone" \
     -c "$out/gen_cyclone/blf_msgs.c" -o "$o/cyc_types.o"
-  $ccache "$cxx" "${rflags[@]}" -I"$out/gen_cyclone" -c "$here/reader_decode_cyclone.cpp" -o "$o/cyc_decode.o"
+  $ccache "$cxx" "${rflags[@]}" -I"$out/gen_cyclone" -c "$root/common/bus/cyclonedds/reader_decode.cpp" -o "$o/cyc_decode.o"
   $ccache "$cxx" "${rflags[@]}" -c "$root/common/node/input_check.cpp" -o "$o/input_check.o"
   $ccache "$cxx" "${rflags[@]}" -c "$root/common/node/topology.cpp" -o "$o/topology.o"
   "$cxx" "${flags[@]}" -isystem /usr/include/eigen3 -fsanitize=fuzzer "$here/reader_cdr_fuzz.cpp" \

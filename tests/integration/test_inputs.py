@@ -43,6 +43,12 @@ class RogueWriters(unittest.TestCase):
         log = r.stdout + r.stderr
         for p in procs:
             self.end(p)
+        # Unsecured, every rogue reaches the readers of its topic (test_security.py's secure
+        # flights check the same figure stays 0).
+        for p in procs:
+            said = [json.loads(line) for line in p.stdout.read().splitlines() if line.startswith("{")]
+            if said and "matched_readers_max" in said[-1]:
+                self.assertGreater(said[-1]["matched_readers_max"], 0, said[-1])
         if isinstance(expect_rc, tuple):
             self.assertIn(r.returncode, expect_rc, log)
         else:

@@ -81,12 +81,17 @@ class Keystore(unittest.TestCase):
 
     def test_only_the_topology_writer_may_publish_a_control_topic(self):
         grants = security_policy.enclaves()
+        made = {d.name for d in (self.store / "enclaves").iterdir() if d.is_dir()}
+        self.assertEqual(made, set(grants))  # what the keystore holds is what is checked here
         for topic, writer in (("RotorCommand", "mixer"), ("VehicleState", "plant_sim"),
                               ("ThrustTorque", "attitude_control"),
-                              ("AttitudeSetpoint", "position_control")):
-            flight_writers = sorted(n for n, (pub, _) in grants.items()
-                                    if topic in pub and n in security_policy.FLIGHT)
-            self.assertEqual(flight_writers, [writer], topic)
+                              ("AttitudeSetpoint", "position_control"),
+                              ("NavigationGoal", "plant_sim")):
+            writers = sorted(n for n, (pub, _) in grants.items() if topic in pub)
+            self.assertEqual(writers, [writer], topic)
+        # The tools that write flight topics come only with --tools (a bench keystore).
+        self.assertNotIn("blf_rec", grants)
+        self.assertIn("RotorCommand", security_policy.enclaves(tools=True)["blf_rec"][0])
         pub, sub = grants["recorder"]
         self.assertEqual(pub, ["ServiceStatus"])  # its heartbeat only
         self.assertEqual(sorted(sub), sorted(security_policy.TOPICS))
@@ -111,6 +116,9 @@ class Keystore(unittest.TestCase):
         r = make_keystore(self.store)
         self.assertEqual(r.returncode, 2)
         self.assertIn("exists; pass --force", r.stderr)
+        self.assertEqual((self.store / "public" / "ca.cert.pem").read_bytes(), before)
+        r = make_keystore(self.store, "--force", "--protection", "RotorCommand=LOUD")
+        self.assertEqual(r.returncode, 2)  # and the keystore it was to replace is still there
         self.assertEqual((self.store / "public" / "ca.cert.pem").read_bytes(), before)
         with tempfile.TemporaryDirectory() as t:
             r = make_keystore(pathlib.Path(t) / "ks", "--protection", "RotorCommand=LOUD")
@@ -186,10 +194,11 @@ class SecureFlight(unittest.TestCase):
         self.assertEqual(m["rejected_samples"], {})
         for name, stats in m["services"].items():
             self.assertEqual(stats["unexpected_writers"], {}, name)
-        # The two strangers wrote, and no reader ever matched them.
+        # The two strangers wrote all through the flight, and no reader ever matched them (the
+        # most readers they reached, sampled at each write; RogueWriters, unsecured, reach some).
         for name in ("no credentials", "another CA's mixer"):
             self.assertGreater(said[name]["written"], 0, name)
-            self.assertEqual(said[name]["matched_readers"], 0, name)
+            self.assertEqual(said[name]["matched_readers_max"], 0, name)
         # The insider's own middleware refused the writer its permissions do not grant.
         self.assertEqual(rogues["perception's identity"].returncode, 3)
         self.assertIn("RotorCommand", said["perception's identity"]["refused"])
@@ -229,7 +238,7 @@ class Sockets(unittest.TestCase):
         launcher = subprocess.Popen(
             [sys.executable, str(ROOT / "deploy" / "launch.py"), str(S1), "--out", out.name,
              "--domain", str(domain), "--bin-dir", str(BIN), "--quiet", "--vendor", vendor,
-             "--mode", "realtime", "--set", "duration_s=6"],
+             "--mode", "realtime", "--set", "duration_s=6", "--record"],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.addCleanup(end, launcher)
         found, pids = [], set()
@@ -243,7 +252,7 @@ class Sockets(unittest.TestCase):
                                 check=True).stdout.splitlines()
             found = [line.split() for line in ss if any(f"pid={k}," in line for k in kids)]
             with_sockets = {k for k in kids if any(f"pid={k}," in line for line in ss)}
-            if len(kids) >= 6 and with_sockets == kids:  # five services and blf_status
+            if len(kids) >= 7 and with_sockets == kids:  # five services, recorder, blf_status
                 pids = kids
                 break
         end(launcher)
@@ -253,7 +262,7 @@ class Sockets(unittest.TestCase):
     def check(self, vendor):
         found = self.flight_sockets(vendor)
         addresses = [f[4].rsplit(":", 1)[0] for f in found]
-        self.assertGreaterEqual(len(addresses), 12, found)  # two or more per process
+        self.assertGreaterEqual(len(addresses), 14, found)  # two or more per process
         outside = [f for f, a in zip(found, addresses) if a not in ("127.0.0.1", "[::1]")]
         self.assertEqual(outside, [], f"{vendor}: sockets bound outside loopback")
 
@@ -278,7 +287,7 @@ class MixedVendors(unittest.TestCase):
         deliver, the refusal in deploy/launch.py (MIXED_SECURE_REASON) can go."""
         with tempfile.TemporaryDirectory(prefix="blf_mixed_") as t:
             store = pathlib.Path(t) / "ks"
-            self.assertEqual(make_keystore(store).returncode, 0)
+            self.assertEqual(make_keystore(store, "--tools").returncode, 0)  # blf_rec's writes
             delivered = {}
             for writer, reader in (("cyclonedds", "fastdds"), ("cyclonedds", "cyclonedds")):
                 domain = fresh_domain()

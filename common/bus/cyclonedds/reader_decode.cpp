@@ -7,9 +7,9 @@
 #include <sstream>
 #include <vector>
 
+#include "bus/reader_decode.hpp"
 #include "cdr_codec.hpp"
 #include "cyclone_convert.hpp"
-#include "reader_decode.hpp"
 
 namespace blf::fuzz {
 namespace {

@@ -9,9 +9,9 @@
 
 #include "blf_msgsPubSubTypes.h"
 #include "bus/fastdds/cdr_type.hpp"
+#include "bus/reader_decode.hpp"
 #include "cdr_codec.hpp"
 #include "fastdds_convert.hpp"
-#include "reader_decode.hpp"
 
 namespace blf::fuzz {
 namespace {
