@@ -162,6 +162,7 @@ blf_python_tests(test_distributed distributed 400
   LockstepSharedMemory.test_mixed)
 set_tests_properties(distributed.LockstepSharedMemory.test_fastdds
   distributed.LockstepSharedMemory.test_cyclonedds distributed.LockstepSharedMemory.test_mixed
+  distributed.LauncherFailures.test_sigterm_at_any_moment_leaves_no_process
   PROPERTIES RESOURCE_LOCK iox_roudi)
 
 # ServiceStatus: blf_status, the launcher's progress, the scenario digest check.

@@ -376,13 +376,18 @@ class LauncherFailures(unittest.TestCase):
                 kids |= found
             return found
 
-        for at in (0.02, 0.15, 0.4, 0.8, 1.5, 3.0, 5.0):
+        # A secure launch (it makes a keystore), then shared memory on Cyclone (iox-roudi).
+        moments = [(at, "secure") for at in (0.02, 0.15, 0.4, 0.8, 1.5, 3.0, 5.0)] + \
+                  [(at, "shm") for at in (0.3, 1.0, 2.5)]
+        for at, kind in moments:
             with tempfile.TemporaryDirectory(prefix="blf_sigterm_") as tmp:
                 store = pathlib.Path(tmp) / "ks"
+                extra = ["--secure", str(store)] if kind == "secure" else \
+                    ["--transport", "shm", "--vendor", "cyclonedds"]
                 cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"),
                        str(SCENARIOS / "s1_stationary.yaml"), "--out", tmp, "--domain",
                        str(fresh_domain()), "--bin-dir", str(BIN), "--quiet", "--set",
-                       "duration_s=4", "--secure", str(store)]
+                       "duration_s=4", *extra]
                 p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                      text=True)
                 seen = set()
@@ -397,8 +402,9 @@ class LauncherFailures(unittest.TestCase):
                     time.sleep(0.05)
                 left = [q for q in seen if alive(q)]
                 self.assertEqual(left, [], f"SIGTERM at {at} s left {left}\n{out}")
-                if at >= 1.5:  # by then the monitor and the five services run
-                    self.assertGreaterEqual(len(seen), 6, f"at {at} s:\n{out}")
+                if at >= 1.5:  # by then the monitor and the five services run (and RouDi)
+                    self.assertGreaterEqual(len(seen), 6 if kind == "secure" else 7,
+                                            f"at {at} s:\n{out}")
                 self.assertIn(p.returncode, (0, 2, 4, 130, -signal.SIGTERM), f"at {at} s:\n{out}")
                 if store.exists():  # made whole, or not at all
                     self.assertTrue((store / "enclaves" / "mixer" / "permissions.p7s").is_file())
