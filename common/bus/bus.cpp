@@ -63,6 +63,11 @@ const char* event_name(EventKind k) {
   return "unknown";
 }
 
+bool shared_memory_requested() {
+  const char* v = std::getenv("BLF_SHARED_MEMORY");
+  return v != nullptr && std::string_view(v) == "1";
+}
+
 SecurityEnclave load_enclave(const std::string& dir) {
   std::error_code ec;
   const std::filesystem::path d = std::filesystem::absolute(dir, ec);

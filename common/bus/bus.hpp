@@ -97,6 +97,8 @@ struct SecurityEnclave {
 SecurityEnclave load_enclave(const std::string& dir);
 // The environment variable that names a service's enclave folder; the launcher sets it.
 inline constexpr const char* kEnclaveVar = "BLF_SECURITY_ENCLAVE";
+// $BLF_SHARED_MEMORY=1: the launcher's shared-memory transport (docs/dds.md, "Shared memory").
+bool shared_memory_requested();
 
 struct ParticipantOptions {
   int domain_id = 0;

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <memory>
 #include <random>
 #include <thread>
 
@@ -92,24 +93,23 @@ std::pair<long, long> run_bitflips(bus::Participant& p, bus::TimingMode mode, lo
 template <class T>
 int run(bus::Participant& p, bus::TimingMode mode, Kind kind, long count, double rate_hz,
         double start_after_s, std::uint64_t seed) {
-  if (kind == Kind::kBitFlip) {
-    const std::int64_t start = runtime::monotonic_ns();
-    while (!runtime::stop_requested() &&
-           runtime::monotonic_ns() - start < static_cast<std::int64_t>(start_after_s * 1e9))
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    const auto [written, undecodable] = run_bitflips<T>(
-        p, mode, count, std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / rate_hz)), seed);
-    std::printf("{\"rogue\": \"%s\", \"written\": %ld, \"undecodable\": %ld}\n",
-                bus::TopicOf<T>::name, written, undecodable);
-    return 0;
-  }
-  bus::Writer<T> w(p, bus::qos_for(bus::TopicOf<T>::id, mode, {}));
+  // The writer exists (and matches) from the start; it writes after --start-after-s.
+  std::unique_ptr<bus::Writer<T>> typed;
+  if (kind != Kind::kBitFlip)
+    typed = std::make_unique<bus::Writer<T>>(p, bus::qos_for(bus::TopicOf<T>::id, mode, {}));
   const std::int64_t start = runtime::monotonic_ns();
   while (!runtime::stop_requested() &&
          runtime::monotonic_ns() - start < static_cast<std::int64_t>(start_after_s * 1e9)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / rate_hz));
+  if (kind == Kind::kBitFlip) {
+    const auto [written, undecodable] = run_bitflips<T>(p, mode, count, period, seed);
+    std::printf("{\"rogue\": \"%s\", \"written\": %ld, \"undecodable\": %ld}\n",
+                bus::TopicOf<T>::name, written, undecodable);
+    return 0;
+  }
+  bus::Writer<T>& w = *typed;
   long written = 0;
   int matched_max = 0;  // the most readers it ever reached: 0 means none took a sample
   for (; written < count && !runtime::stop_requested(); ++written) {

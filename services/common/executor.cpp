@@ -1,8 +1,6 @@
 #include "common/executor.hpp"
 
 #include <cmath>
-#include <cstdlib>
-#include <string_view>
 
 #include "node/inprocess_executor.hpp"
 #include "sim/report.hpp"
@@ -109,8 +107,7 @@ void Executor::start() {
     // On iceoryx (Cyclone DDS 0.10, shared memory) a subscriber that joins late does not get the
     // transient-local history (its request exceeds the publisher's capacity): the mission is
     // repeated once a second until every peer is ready. It is the same sample each time.
-    const char* shm = std::getenv("BLF_SHARED_MEMORY");
-    const bool repeat_mission = shm != nullptr && std::string_view(shm) == "1";
+    const bool repeat_mission = bus::shared_memory_requested();
     std::int64_t mission_sent_ns = runtime::monotonic_ns();
     s_.wait_for(
         [&] {

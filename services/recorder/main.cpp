@@ -245,11 +245,11 @@ int main(int argc, char** argv) {
           count(c, sample, seq);
           c.payload_bytes += sample.bytes.size();
           // A finite, non-negative simulated time (a refused sample may carry any: the newest).
-          if (std::isfinite(t) && t >= 0.0 && t < 1e9) sim_time_s = std::max(sim_time_s, t);
-          const std::uint64_t log_time =
-              sim_log_time ? static_cast<std::uint64_t>(std::llround(
-                                 (std::isfinite(t) && t >= 0.0 && t < 1e9 ? t : sim_time_s) * 1e9))
-                           : static_cast<std::uint64_t>(sample.reception_time_ns);
+          if (!(std::isfinite(t) && t >= 0.0 && t < 1e9)) t = sim_time_s;
+          sim_time_s = std::max(sim_time_s, t);
+          const std::uint64_t log_time = sim_log_time
+                                             ? static_cast<std::uint64_t>(std::llround(t * 1e9))
+                                             : static_cast<std::uint64_t>(sample.reception_time_ns);
           w.write_message(c.mcap_channel, static_cast<std::uint32_t>(c.received), log_time,
                           static_cast<std::uint64_t>(sample.source_time_ns), sample.bytes);
         }

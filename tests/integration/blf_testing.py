@@ -3,6 +3,7 @@ and a fresh DDS domain per launch."""
 import csv
 import os
 import pathlib
+import subprocess
 import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -44,6 +45,18 @@ def alive(pid):
         return pathlib.Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
     except OSError:
         return False
+
+
+def end_process(p):
+    """SIGTERM a Popen child by PID, then wait (SIGKILL after 10 s); it is gone afterwards."""
+    if p.poll() is None:
+        p.terminate()
+        try:
+            p.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+    assert not alive(p.pid)
 
 
 def rows(path):

@@ -10,7 +10,7 @@ import sys
 import tempfile
 import unittest
 
-from blf_testing import BIN, REALTIME_S1_OFF_PATH, ROOT, alive, dds_env, fresh_domain, rows
+from blf_testing import BIN, REALTIME_S1_OFF_PATH, ROOT, dds_env, end_process, fresh_domain, rows
 
 S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
 
@@ -56,16 +56,7 @@ class RogueWriters(unittest.TestCase):
         m = json.loads((out / "metrics.json").read_text())
         return m, out, log
 
-    @staticmethod
-    def end(p):
-        if p.poll() is None:
-            p.terminate()
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
-        assert not alive(p.pid)
+    end = staticmethod(end_process)
 
     def check_refused(self, m, out):
         rejected = m["rejected_samples"]

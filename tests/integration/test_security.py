@@ -14,7 +14,7 @@ import tempfile
 import time
 import unittest
 
-from blf_testing import BIN, ROOT, alive, dds_env, fresh_domain, rows
+from blf_testing import BIN, ROOT, dds_env, end_process, fresh_domain, rows
 
 S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
 KEYSTORE_SH = ROOT / "deploy" / "keystore.sh"
@@ -27,16 +27,7 @@ def make_keystore(path, *extra):
                           timeout=60)
 
 
-def end(p):
-    """SIGTERM by PID, then wait; every child of a test ends with it."""
-    if p.poll() is None:
-        p.terminate()
-        try:
-            p.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
-    assert not alive(p.pid)
+end = end_process  # every child of a test ends by PID
 
 
 class Keystore(unittest.TestCase):

@@ -101,8 +101,7 @@ void check_config() {
     cyclonedds::pin_wildcard_binds(ip);
   // iceoryx blocks at start without a running iox-roudi: only when asked for, which the
   // launcher does after it has started one (BLF_SHARED_MEMORY=1; docs/dds.md).
-  const char* shm = std::getenv("BLF_SHARED_MEMORY");
-  const bool shm_ok = shm != nullptr && std::string_view(shm) == "1";
+  const bool shm_ok = shared_memory_requested();
   for (auto i = cfg.find("<sharedmemory>"); i != std::string::npos;
        i = cfg.find("<sharedmemory>", i + 1)) {
     if (!shm_ok && cfg.substr(i, cfg.find("</sharedmemory>", i) - i).find("<enable>true") !=

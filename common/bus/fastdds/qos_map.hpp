@@ -14,10 +14,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
-#include <cstdlib>
 #include <filesystem>
 #include <string>
-#include <string_view>
 
 #include "bus/bus.hpp"
 
@@ -59,12 +57,6 @@ inline bool in_named_network_namespace() {
 
 // Refuses a default participant QoS that could put traffic off the machine; "" when pinned.
 // A whitelist address other than loopback is accepted only inside such a namespace.
-// $BLF_SHARED_MEMORY=1 (the launcher's shared-memory transport, docs/dds.md): data sharing on.
-inline bool shared_memory_requested() {
-  const char* v = std::getenv("BLF_SHARED_MEMORY");
-  return v != nullptr && std::string_view(v) == "1";
-}
-
 inline std::string loopback_problem(const dds::DomainParticipantQos& q) {
   if (q.transport().use_builtin_transports)
     return "its default participant profile still uses the builtin transports (every interface "
