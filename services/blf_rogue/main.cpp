@@ -107,6 +107,7 @@ int run(bus::Participant& p, bus::TimingMode mode, Kind kind, long count, double
     const auto [written, undecodable] = run_bitflips<T>(p, mode, count, period, seed);
     std::printf("{\"rogue\": \"%s\", \"written\": %ld, \"undecodable\": %ld}\n",
                 bus::TopicOf<T>::name, written, undecodable);
+    std::fflush(stdout);  // out before the middleware's teardown, whatever happens there
     return 0;
   }
   bus::Writer<T>& w = *typed;
@@ -121,6 +122,7 @@ int run(bus::Participant& p, bus::TimingMode mode, Kind kind, long count, double
       "{\"rogue\": \"%s\", \"written\": %ld, \"matched_readers\": %d, "
       "\"matched_readers_max\": %d}\n",
       bus::TopicOf<T>::name, written, w.matched_readers(), matched_max);
+  std::fflush(stdout);
   return 0;
 }
 
@@ -158,9 +160,10 @@ int main(int argc, char** argv) {
                  "out_of_range, future, bitflip\n");
     return 2;
   }
+  std::unique_ptr<bus::Participant> p;  // outlives the catch: the refusal is said first
   try {
     runtime::install_stop_handlers();
-    auto p = bus::make_participant(*vendor, {domain, "blf_rogue", {}}, [](const bus::Event&) {});
+    p = bus::make_participant(*vendor, {domain, "blf_rogue", {}}, [](const bus::Event&) {});
     int rc = -1;
     for (std::size_t t = 0; t < bus::kTopicCount; ++t) {
       const auto id = static_cast<bus::TopicId>(t);
@@ -180,6 +183,7 @@ int main(int argc, char** argv) {
     return rc;
   } catch (const bus::BusError& e) {
     std::printf("{\"rogue\": \"%s\", \"refused\": \"%s\"}\n", topic.c_str(), e.what());
+    std::fflush(stdout);
     std::fprintf(stderr, "blf_rogue: %s\n", e.what());
     return 3;
   } catch (const std::exception& e) {

@@ -169,7 +169,9 @@ class SecureFlight(unittest.TestCase):
         said = {}
         for name, p in rogues.items():
             end(p)
-            said[name] = json.loads(p.stdout.read().strip().splitlines()[-1])
+            lines = p.stdout.read().strip().splitlines()
+            self.assertTrue(lines, f"{name}: exit {p.returncode}, no summary; {p.stderr.read()}")
+            said[name] = json.loads(lines[-1])
         return json.loads((out / "metrics.json").read_text()), out, said, rogues
 
     def check(self, vendor, *extra):
