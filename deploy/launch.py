@@ -88,6 +88,14 @@ def parse_args(argv):
     p.add_argument("--recorder-opt", action="append", default=[], metavar="OPT",
                    help="option passed to the recorder as is (repeatable; implies --record), "
                         "e.g. --recorder-opt=--compression=none --recorder-opt=--flush-ms=500")
+    p.add_argument("--bridge", nargs="?", type=int, const=8765, default=None, metavar="PORT",
+                   help="also start blf_bridge: the flight live on 127.0.0.1:PORT (default 8765), "
+                        "a Foxglove WebSocket and a web page (docs/bridge.md)")
+    p.add_argument("--bridge-opt", action="append", default=[], metavar="OPT",
+                   help="option passed to blf_bridge as is (repeatable), e.g. "
+                        "--bridge-opt=--queue=256 --bridge-opt=--scene-hz=10")
+    p.add_argument("--bridge-linger", type=float, default=0.0, metavar="S",
+                   help="after the flight, the bridge serves its last state S more seconds")
     p.add_argument("--secure", nargs="?", const=str(ROOT / "out" / "keystore"), default=None,
                    metavar="KEYSTORE",
                    help="DDS-Security: each service authenticates with its own enclave of "
@@ -129,7 +137,14 @@ def parse_args(argv):
     if links:  # the services check it and name the key on error (validated before the start)
         a.set.append("faults.links=[" + ", ".join(links) + "]")
     a.record = a.record or bool(a.recorder_opt)
-    a.services = SERVICES + (["recorder"] if a.record else [])
+    if a.bridge is not None and not 0 <= a.bridge <= 65535:
+        p.error(f"--bridge {a.bridge}: expected a TCP port, 0-65535 (0: any free one)")
+    if not 0 <= a.bridge_linger <= 3600:
+        p.error(f"--bridge-linger {a.bridge_linger:g}: expected 0-3600 s")
+    if (a.bridge_linger or a.bridge_opt) and a.bridge is None:
+        p.error("--bridge-linger and --bridge-opt need --bridge")
+    a.services = SERVICES + (["recorder"] if a.record else []) + \
+        (["bridge"] if a.bridge is not None else [])
     a.vendors = {s: a.vendor for s in a.services}
     for item in a.vendor_of:
         svc, _, vendor = item.partition("=")
@@ -139,8 +154,9 @@ def parse_args(argv):
         a.vendors[svc] = vendor
     a.only_given = bool(a.only)
     a.only = [s for s in a.only.split(",") if s] or list(a.services)
-    if a.record and "recorder" not in a.only:
-        a.only.append("recorder")
+    for tool, on in (("recorder", a.record), ("bridge", a.bridge is not None)):
+        if on and tool not in a.only:
+            a.only.append(tool)
     for s in a.only:
         if s not in a.services:
             p.error(f"--only: unknown service {s}")
@@ -195,6 +211,8 @@ def parse_args(argv):
 
 
 RESTARTABLE = [n for n in SERVICES if n != CLOCK]  # every service but the clock
+TOOLS = [n["name"] for n in MANIFEST["nodes"] if n["role"] == "tool"]  # outside the loop
+EXECUTABLE = {"bridge": "blf_bridge"}  # the others' executables are named as the service
 # Measured (docs/security.md, tests/integration/test_security.py): Fast DDS 2.9.1 and Cyclone DDS
 # 0.10.2 do not complete the DDS-Security handshake with each other.
 MIXED_SECURE_REASON = ("Fast DDS 2.9 and Cyclone DDS 0.10 do not authenticate each other "
@@ -297,7 +315,7 @@ class Launcher:
             return self.status.get(name, {}).get("state")
 
     def common_args(self, name, expect=True):
-        args = [str(self.bin / name), "--scenario", self.a.scenario, "--mode", self.a.mode,
+        args = [str(self.bin / EXECUTABLE.get(name, name)), "--scenario", self.a.scenario, "--mode", self.a.mode,
                 "--out", str(self.out), "--domain", str(self.a.domain), "--vendor",
                 self.a.vendors[name], "--input-timeout", str(self.a.input_timeout)]
         for s in self.a.set:
@@ -308,6 +326,9 @@ class Launcher:
             args += ["--recorded"]
         if name == "recorder":
             args += self.a.recorder_opt
+        if name == "bridge":
+            args += ["--port", str(self.a.bridge), "--linger-s", str(self.a.bridge_linger)]
+            args += self.a.bridge_opt
         return args
 
     def validate(self):
@@ -405,7 +426,7 @@ class Launcher:
         cmd = []
         if name in self.a.pins:
             cmd += ["taskset", "-c", self.a.pins[name]]
-        if self.a.rt_priority and name != "recorder":
+        if self.a.rt_priority and name not in TOOLS:
             cmd += ["chrt", "-f", str(self.a.rt_priority)]
         return cmd
 
@@ -432,6 +453,15 @@ class Launcher:
 
     def say(self, text):
         print(f"launch: {text}", flush=True)
+
+    def say_bridge(self):
+        """Where to look: the port the bridge bound (it writes it before it is ready)."""
+        try:
+            port = int((self.out / "bridge.port").read_text())
+        except (OSError, ValueError):
+            return
+        self.say(f"live: http://127.0.0.1:{port}/ (Foxglove: open a connection to "
+                 f"ws://127.0.0.1:{port})")
 
     def died(self):
         """Name and exit code of a service that exited, if any."""
@@ -553,16 +583,17 @@ class Launcher:
         return 130
 
     def spare(self, name, what, t0):
-        """The recorder is outside the control loop: unless --recorder-fatal, the flight goes on
-        without it. True if `name` is spared (reported once)."""
-        if name != "recorder" or self.a.recorder_fatal:
+        """The tools are outside the control loop: the flight goes on without the bridge, and
+        without the recorder unless --recorder-fatal. True if `name` is spared (reported once)."""
+        if name not in TOOLS or (name == "recorder" and self.a.recorder_fatal):
             return False
         if name not in self.lost:
             p = self.procs[name]
             self.lost[name] = {"what": what, "after_ready_s": round(time.monotonic() - t0, 3),
                                "exit_code": p.poll()}
-            self.say(f"{name} (pid {p.pid}) {what}; the flight goes on without a recording "
-                     f"(--recorder-fatal stops it instead):\n{self.tail(name)}")
+            self.say(f"{name} (pid {p.pid}) {what}; the flight goes on without "
+                     + ("a recording (--recorder-fatal stops it instead)" if name == "recorder"
+                        else "a live view") + f":\n{self.tail(name)}")
         return True
 
     def watch_heartbeats(self, restarting):
@@ -585,8 +616,11 @@ class Launcher:
                 self.say(f"{name} (pid {p.pid}): heartbeat back after {gap:.1f} s")
 
     def finish_after_plant(self, rc):
-        # The others end by themselves once they see the plant finished; give them a moment.
-        deadline = time.monotonic() + 5.0
+        # The others end by themselves once they see the plant finished; give them a moment
+        # (and the bridge its --bridge-linger).
+        deadline = time.monotonic() + 5.0 + self.a.bridge_linger
+        if self.a.bridge_linger and "bridge" in self.procs:
+            self.say(f"the bridge serves the final state for {self.a.bridge_linger:g} s more")
         while time.monotonic() < deadline and any(p.poll() is None for p in self.procs.values()):
             time.sleep(0.05)
         bad = [(n, p.returncode) for n, p in self.procs.items()
@@ -705,7 +739,7 @@ def main(argv):
     if a.out is None:
         a.out = str(ROOT / "out" / pathlib.Path(a.scenario).stem)
     pathlib.Path(a.out).mkdir(parents=True, exist_ok=True)
-    for stale in ("metrics.json", "plant_metrics.json"):
+    for stale in ("metrics.json", "plant_metrics.json", "bridge.port"):
         (pathlib.Path(a.out) / stale).unlink(missing_ok=True)
     launcher = Launcher(a)
     launcher.validate()
@@ -723,6 +757,7 @@ def main(argv):
         rc = launcher.wait_ready()
         if rc == 0:
             launcher.say(f"all ready ({a.mode}); flying {a.scenario}")
+            launcher.say_bridge()
             rc = launcher.supervise()
     except RuntimeError as e:
         launcher.say(str(e))

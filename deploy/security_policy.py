@@ -38,8 +38,9 @@ def enclaves(tools=False):
     """{enclave: (topics it may publish, topics it may subscribe)}, from the manifest.
 
     A flight node publishes its own topics and every "*" topic (ServiceStatus, BarrierClearance),
-    and subscribes to what it reads. The recorder subscribes to everything and publishes only its
-    ServiceStatus heartbeat, which the launcher supervises. blf_status reads ServiceStatus.
+    and subscribes to what it reads. The tools (the recorder, the bridge) subscribe to everything
+    and publish only their ServiceStatus heartbeat, which the launcher supervises. blf_status
+    reads ServiceStatus.
     `tools` (keystore.sh --tools) adds two that can write what a flight node writes, so they are
     for a bench or replay keystore, never a vehicle's: blf_rec replays every topic, and
     blf_bus_latency (bench/) plays both ends of a VehicleState to RotorCommand hop."""
@@ -49,7 +50,8 @@ def enclaves(tools=False):
         sub = [t["name"] for t in MANIFEST["topics"]
                if node in t["readers"] or "*" in t["readers"]]
         out[node] = (pub, sub)
-    out["recorder"] = (["ServiceStatus"], list(TOPICS))
+    for tool in (n["name"] for n in MANIFEST["nodes"] if n["role"] == "tool"):
+        out[tool] = (["ServiceStatus"], list(TOPICS))
     out["blf_status"] = ([], ["ServiceStatus"])
     if tools:
         out["blf_rec"] = (list(TOPICS), ["ServiceStatus"])

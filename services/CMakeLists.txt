@@ -49,3 +49,24 @@ target_link_libraries(blf_rogue PRIVATE blf_bus blf_runtime CLI11::CLI11 blf_war
 # The declared parameters' tables for docs/scenario_schema.md (common/scenario/params.hpp).
 add_executable(blf_params blf_params/main.cpp)
 target_link_libraries(blf_params PRIVATE blf_scenario CLI11::CLI11 blf_warnings)
+
+# The live bridge (docs/bridge.md): a Foxglove WebSocket server and the live page. websocketpp
+# 0.8 does not compile as C++20, so its server is a C++17 library behind a header that names none
+# of it. The page is one HTML file, compiled in.
+find_path(WEBSOCKETPP_INCLUDE_DIR websocketpp/server.hpp REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
+add_library(blf_foxglove_server bridge/foxglove_server.cpp)
+set_target_properties(blf_foxglove_server PROPERTIES CXX_STANDARD 17)
+target_include_directories(blf_foxglove_server SYSTEM PRIVATE ${WEBSOCKETPP_INCLUDE_DIR}
+                                                              ${Boost_INCLUDE_DIRS})
+target_link_libraries(blf_foxglove_server PRIVATE nlohmann_json::nlohmann_json Threads::Threads
+                                                  blf_warnings)
+set(blf_bridge_page ${CMAKE_CURRENT_SOURCE_DIR}/bridge/web/index.html)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${blf_bridge_page})
+file(READ ${blf_bridge_page} BLF_BRIDGE_INDEX_HTML)
+configure_file(bridge/bridge_page.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/bridge_page.cpp @ONLY)
+add_executable(blf_bridge bridge/main.cpp bridge/scene.cpp
+                          ${CMAKE_CURRENT_BINARY_DIR}/bridge_page.cpp)
+target_include_directories(blf_bridge PRIVATE bridge)
+target_link_libraries(blf_bridge PRIVATE blf_service blf_foxglove_server blf_warnings)

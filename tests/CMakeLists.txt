@@ -251,6 +251,14 @@ blf_python_tests(test_security security 300
   Sockets.test_cyclonedds_binds_only_loopback
   MixedVendors.test_launcher_refuses_a_secure_flight_on_both_vendors
   MixedVendors.test_a_cyclone_writer_and_a_fastdds_reader_still_never_authenticate)
+# The live bridge (docs/bridge.md): headless Foxglove clients (tests/mcap_check, node) against
+# the recording, a stalled client, the live page in headless Chromium, and a busy port.
+blf_python_tests(test_bridge bridge 300
+  Bridge.test_fastdds_stream_equals_the_recording
+  Bridge.test_a_cyclone_bridge_on_a_fastdds_flight
+  Bridge.test_a_stalled_client_loses_frames_not_the_flight
+  Bridge.test_live_page_shows_the_flight_in_chromium
+  Bridge.test_a_port_in_use_is_a_clear_error)
 blf_python_tests(test_fault_matrix faults 300 FaultMatrix.test_small_grid
                  FaultMatrix.test_bad_input_is_a_clear_error)
 
