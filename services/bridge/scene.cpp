@@ -8,8 +8,8 @@ namespace blf::bridge {
 
 namespace {
 
-constexpr std::size_t kPathPoints = 4000;
-constexpr double kPathStep_m = 0.02;
+constexpr std::size_t kPathPoints = 1000;
+constexpr double kPathStep_m = 0.05;
 
 nlohmann::json xyz(const P3& p) {
   return {{"x", p[0]}, {"y", p[1]}, {"z", p[2]}};

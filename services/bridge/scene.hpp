@@ -53,7 +53,7 @@ class SceneModel {
   double t_s_ = 0.0;
   P3 p_{}, v_{}, euler_{};
   std::array<double, 4> rotors_{};
-  std::vector<P3> path_;  // every 2 cm of motion, at most kPathPoints (oldest thinned)
+  std::vector<P3> path_;  // every 5 cm of motion, at most kPathPoints (oldest thinned)
   std::vector<P3> waypoints_;
   std::map<std::string, std::string> services_;  // name -> state word
 };
