@@ -96,6 +96,13 @@ def parse_args(argv):
                         "--bridge-opt=--queue=256 --bridge-opt=--scene-hz=10")
     p.add_argument("--bridge-linger", type=float, default=0.0, metavar="S",
                    help="after the flight, the bridge serves its last state S more seconds")
+    p.add_argument("--ros2-mirror", action="store_true",
+                   help="also start ros2_mirror: the flight on ROS 2 topics (rt/blf/odom, "
+                        "rt/blf/pose, rt/blf/obstacles) for ros2 topic echo and RViz "
+                        "(docs/ros2.md)")
+    p.add_argument("--ros2-mirror-opt", action="append", default=[], metavar="OPT",
+                   help="option passed to ros2_mirror as is (repeatable; implies --ros2-mirror), "
+                        "e.g. --ros2-mirror-opt=--rate-hz=20")
     p.add_argument("--secure", nargs="?", const=str(ROOT / "out" / "keystore"), default=None,
                    metavar="KEYSTORE",
                    help="DDS-Security: each service authenticates with its own enclave of "
@@ -137,6 +144,7 @@ def parse_args(argv):
     if links:  # the services check it and name the key on error (validated before the start)
         a.set.append("faults.links=[" + ", ".join(links) + "]")
     a.record = a.record or bool(a.recorder_opt)
+    a.ros2_mirror = a.ros2_mirror or bool(a.ros2_mirror_opt)
     if a.bridge is not None and not 0 <= a.bridge <= 65535:
         p.error(f"--bridge {a.bridge}: expected a TCP port, 0-65535 (0: any free one)")
     if not 0 <= a.bridge_linger <= 3600:
@@ -144,7 +152,7 @@ def parse_args(argv):
     if (a.bridge_linger or a.bridge_opt) and a.bridge is None:
         p.error("--bridge-linger and --bridge-opt need --bridge")
     a.services = SERVICES + (["recorder"] if a.record else []) + \
-        (["bridge"] if a.bridge is not None else [])
+        (["bridge"] if a.bridge is not None else []) + (["ros2_mirror"] if a.ros2_mirror else [])
     a.vendors = {s: a.vendor for s in a.services}
     for item in a.vendor_of:
         svc, _, vendor = item.partition("=")
@@ -154,7 +162,8 @@ def parse_args(argv):
         a.vendors[svc] = vendor
     a.only_given = bool(a.only)
     a.only = [s for s in a.only.split(",") if s] or list(a.services)
-    for tool, on in (("recorder", a.record), ("bridge", a.bridge is not None)):
+    for tool, on in (("recorder", a.record), ("bridge", a.bridge is not None),
+                     ("ros2_mirror", a.ros2_mirror)):
         if on and tool not in a.only:
             a.only.append(tool)
     for s in a.only:
@@ -329,6 +338,8 @@ class Launcher:
         if name == "bridge":
             args += ["--port", str(self.a.bridge), "--linger-s", str(self.a.bridge_linger)]
             args += self.a.bridge_opt
+        if name == "ros2_mirror":
+            args += self.a.ros2_mirror_opt
         return args
 
     def validate(self):
@@ -591,9 +602,10 @@ class Launcher:
             p = self.procs[name]
             self.lost[name] = {"what": what, "after_ready_s": round(time.monotonic() - t0, 3),
                                "exit_code": p.poll()}
-            self.say(f"{name} (pid {p.pid}) {what}; the flight goes on without "
-                     + ("a recording (--recorder-fatal stops it instead)" if name == "recorder"
-                        else "a live view") + f":\n{self.tail(name)}")
+            without = {"recorder": "a recording (--recorder-fatal stops it instead)",
+                       "bridge": "a live view"}.get(name, "its ROS 2 mirror")
+            self.say(f"{name} (pid {p.pid}) {what}; the flight goes on without {without}:\n"
+                     f"{self.tail(name)}")
         return True
 
     def watch_heartbeats(self, restarting):

@@ -35,6 +35,15 @@ add_custom_command(
   COMMAND ${IDLC} -Wno-implicit-extensibility -o ${BLF_GEN}/cyclone ${BLF_IDL}
   DEPENDS ${BLF_IDL}
   COMMENT "idlc blf_msgs.idl")
+# The ROS 2 types of the mirror (docs/ros2.md): Cyclone descriptors only.
+set(BLF_ROS2_IDL ${CMAKE_CURRENT_SOURCE_DIR}/ros2_msgs.idl)
+set(BLF_CYCLONE_ROS2_GEN ${BLF_GEN}/cyclone/ros2_msgs.c ${BLF_GEN}/cyclone/ros2_msgs.h)
+add_custom_command(
+  OUTPUT ${BLF_CYCLONE_ROS2_GEN}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${BLF_GEN}/cyclone
+  COMMAND ${IDLC} -Wno-implicit-extensibility -o ${BLF_GEN}/cyclone ${BLF_ROS2_IDL}
+  DEPENDS ${BLF_ROS2_IDL}
+  COMMENT "idlc ros2_msgs.idl")
 
 add_custom_target(blf_msgs_gen DEPENDS ${BLF_BINDINGS})
 # The plain message structs: what services include.
@@ -49,6 +58,6 @@ target_include_directories(blf_msgs_fastdds PUBLIC ${BLF_GEN}/fastdds)
 target_link_libraries(blf_msgs_fastdds PUBLIC fastrtps fastcdr)
 set_target_properties(blf_msgs_fastdds PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-add_library(blf_msgs_cyclone OBJECT ${BLF_GEN}/cyclone/blf_msgs.c)
+add_library(blf_msgs_cyclone OBJECT ${BLF_GEN}/cyclone/blf_msgs.c ${BLF_GEN}/cyclone/ros2_msgs.c)
 target_include_directories(blf_msgs_cyclone PUBLIC ${BLF_GEN}/cyclone)
 target_link_libraries(blf_msgs_cyclone PUBLIC CycloneDDS::ddsc)

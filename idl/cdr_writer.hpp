@@ -5,6 +5,7 @@
 #include <bit>
 #include <cstdint>
 #include <cstring>
+#include <string>
 #include <type_traits>
 #include <vector>
 
@@ -29,6 +30,13 @@ class CdrWriter {
       b_.resize(at + size);
       std::memcpy(b_.data() + at, &v, size);  // the project runs on little-endian hosts
     }
+  }
+
+  // A CDR string: its length with the terminating NUL (u32), the bytes, the NUL.
+  void write_string(const std::string& v) {
+    write(static_cast<std::uint32_t>(v.size() + 1));
+    b_.insert(b_.end(), v.begin(), v.end());
+    b_.push_back(0);
   }
 
   const std::vector<std::uint8_t>& bytes() const { return b_; }

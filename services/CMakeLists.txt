@@ -28,9 +28,15 @@ target_link_libraries(recorder PRIVATE blf_service blf_mcap blf_warnings)
 
 # blf_rec's info, export and recover as functions (no DDS): the tool, its unit tests and its
 # fuzzer (tests/fuzz) use them.
-add_library(blf_rec_commands blf_rec/commands.cpp)
+# ROS 2 messages from the flight's (docs/ros2.md): definitions, type hashes, CDR encoders. Pure.
+add_library(blf_ros2 common/ros2_types.cpp)
+target_include_directories(blf_ros2 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(blf_ros2 PUBLIC blf_msgs PRIVATE blf_model blf_warnings)
+
+add_library(blf_rec_commands blf_rec/commands.cpp blf_rec/ros2_export.cpp)
 target_include_directories(blf_rec_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(blf_rec_commands PUBLIC blf_mcap blf_msgs PRIVATE blf_warnings)
+target_link_libraries(blf_rec_commands PUBLIC blf_mcap blf_msgs PRIVATE blf_scenario blf_ros2
+                                                                      blf_warnings)
 
 add_executable(blf_rec blf_rec/main.cpp)
 target_link_libraries(blf_rec PRIVATE blf_rec_commands blf_service blf_mcap CLI11::CLI11
@@ -66,7 +72,18 @@ set(blf_bridge_page ${CMAKE_CURRENT_SOURCE_DIR}/bridge/web/index.html)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${blf_bridge_page})
 file(READ ${blf_bridge_page} BLF_BRIDGE_INDEX_HTML)
 configure_file(bridge/bridge_page.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/bridge_page.cpp @ONLY)
-add_executable(blf_bridge bridge/main.cpp bridge/scene.cpp
-                          ${CMAKE_CURRENT_BINARY_DIR}/bridge_page.cpp)
-target_include_directories(blf_bridge PRIVATE bridge)
-target_link_libraries(blf_bridge PRIVATE blf_service blf_foxglove_server blf_warnings)
+add_library(blf_bridge_scene bridge/scene.cpp)  # pure: samples in, JSON out
+target_include_directories(blf_bridge_scene PUBLIC bridge)
+target_link_libraries(blf_bridge_scene PUBLIC blf_msgs blf_scenario nlohmann_json::nlohmann_json
+                                       PRIVATE blf_warnings)
+add_executable(blf_bridge bridge/main.cpp ${CMAKE_CURRENT_BINARY_DIR}/bridge_page.cpp)
+target_link_libraries(blf_bridge PRIVATE blf_service blf_bridge_scene blf_foxglove_server
+                                         blf_warnings)
+
+# The ROS 2 mirror (docs/ros2.md): the flight on rt/ topics in standard ROS 2 types.
+add_executable(ros2_mirror ros2_mirror/main.cpp)
+target_link_libraries(ros2_mirror PRIVATE blf_service blf_ros2 blf_warnings)
+# What a ROS 2 node sees of the mirror: its tests' probe.
+add_executable(blf_ros2_probe blf_ros2_probe/main.cpp)
+target_link_libraries(blf_ros2_probe PRIVATE blf_bus blf_runtime blf_ros2 CLI11::CLI11
+                                             nlohmann_json::nlohmann_json blf_warnings)

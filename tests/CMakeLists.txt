@@ -18,11 +18,12 @@ add_executable(unit_tests
   unit/node/input_check_test.cpp
   unit/nodes/nodes_test.cpp
   unit/runtime/rate_limit_test.cpp
-  unit/services/service_test.cpp
+  unit/services/service_test.cpp unit/services/bridge_scene_test.cpp
+  unit/services/ros2_types_test.cpp
   unit/blf_rec/commands_test.cpp
 )
 target_link_libraries(unit_tests PRIVATE blf_node blf_scenario blf_mcap blf_rec_commands blf_service
-                                         GTest::gtest_main blf_warnings)
+                                         blf_bridge_scene blf_ros2 GTest::gtest_main blf_warnings)
 target_compile_definitions(unit_tests PRIVATE
   BLF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
 gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60)
@@ -259,6 +260,12 @@ blf_python_tests(test_bridge bridge 300
   Bridge.test_a_stalled_client_loses_frames_not_the_flight
   Bridge.test_live_page_shows_the_flight_in_chromium
   Bridge.test_a_port_in_use_is_a_clear_error)
+# The ROS 2 mirror on the wire (docs/ros2.md): discovery names, QoS and type hashes, payloads
+# decoded with @foxglove/rosmsg2-serialization, across vendors.
+blf_python_tests(test_ros2_mirror bridge 300
+  Ros2Mirror.test_fastdds_mirror_seen_from_cyclonedds
+  Ros2Mirror.test_cyclonedds_mirror_seen_from_fastdds
+  TypeHashes.test_the_hash_function_gives_what_ros2_generates)
 blf_python_tests(test_fault_matrix faults 300 FaultMatrix.test_small_grid
                  FaultMatrix.test_bad_input_is_a_clear_error)
 

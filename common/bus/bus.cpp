@@ -19,6 +19,18 @@ const char* vendor_name(Vendor v) {
   return v == Vendor::kFastDds ? "fastdds" : "cyclonedds";
 }
 
+const char* foreign_type_name(ForeignType t) {
+  switch (t) {
+    case ForeignType::kRos2Odometry:
+      return "nav_msgs::msg::dds_::Odometry_";
+    case ForeignType::kRos2PoseStamped:
+      return "geometry_msgs::msg::dds_::PoseStamped_";
+    case ForeignType::kRos2MarkerArray:
+      return "visualization_msgs::msg::dds_::MarkerArray_";
+  }
+  return "unknown";
+}
+
 Vendor default_vendor() {
   const char* env = std::getenv("BLF_DDS_VENDOR");
   if (env == nullptr || *env == '\0') return Vendor::kFastDds;

@@ -143,6 +143,21 @@ class RawCdrWriter {
   virtual bool wait_acknowledged(std::chrono::nanoseconds timeout) = 0;
 };
 
+// Another system's types on the bus: ROS 2's, for the mirror (docs/ros2.md). Raw CDR only, no
+// keys, under the type names a ROS 2 middleware uses. The set is fixed because the Cyclone DDS
+// backend needs each type's descriptor (idl/ros2_msgs.idl); the payloads are the caller's.
+enum class ForeignType : std::uint8_t { kRos2Odometry, kRos2PoseStamped, kRos2MarkerArray };
+// "nav_msgs::msg::dds_::Odometry_", ...
+const char* foreign_type_name(ForeignType t);
+
+// A writer of another participant, as its discovery data announced it.
+struct RemoteWriter {
+  std::string topic, type;
+  bool keyed = false;  // from its GUID's entity kind (0x02 with key, 0x03 without)
+  bool reliable = false, transient_local = false;
+  std::string user_data;  // its USER_DATA QoS as text (ROS 2 Jazzy: "typehash=RIHS01_...;")
+};
+
 class Participant {
  public:
   virtual ~Participant() = default;
@@ -157,6 +172,16 @@ class Participant {
                                                  std::string_view topic_name = {}) = 0;
   virtual std::unique_ptr<RawCdrReader> make_cdr_reader(TopicId topic, const QosProfile& qos) = 0;
   virtual std::unique_ptr<RawCdrWriter> make_cdr_writer(TopicId topic, const QosProfile& qos) = 0;
+  // Endpoints of a ForeignType on topic `name` (e.g. "rt/blf/odom"). A reader's take() gets no
+  // decoded struct (pass nullptr).
+  virtual std::unique_ptr<RawCdrWriter> make_foreign_writer(ForeignType type,
+                                                            const std::string& name,
+                                                            const QosProfile& qos) = 0;
+  virtual std::unique_ptr<RawCdrReader> make_foreign_reader(ForeignType type,
+                                                            const std::string& name,
+                                                            const QosProfile& qos) = 0;
+  // The writers of other participants discovered so far and still there.
+  virtual std::vector<RemoteWriter> remote_writers() const = 0;
 };
 
 // Creates a participant of the given vendor pinned to loopback by its shipped configuration

@@ -2,6 +2,7 @@
 // QoS, defined once per topic; both backends read this table (docs/qos.md explains each choice).
 #include <chrono>
 #include <optional>
+#include <string>
 
 namespace blf::bus {
 
@@ -18,6 +19,8 @@ struct QosProfile {
   std::optional<std::chrono::nanoseconds> deadline;
   // AUTOMATIC liveliness lease; unset means infinite.
   std::optional<std::chrono::nanoseconds> liveliness_lease;
+  // The endpoint's USER_DATA (empty: none). ROS 2 Jazzy puts "typehash=RIHS01_<hex>;" there.
+  std::string user_data;
 };
 
 struct TopicRates {

@@ -9,11 +9,13 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include "blf_rec/commands.hpp"
+#include "blf_rec/ros2_export.hpp"
 #include "bus/bus.hpp"
 #include "cdr_codec.hpp"
 #include "common/service.hpp"
@@ -239,6 +241,13 @@ int main(int argc, char** argv) {
   exp->add_option("file", file, "MCAP file")->required();
   exp->add_option("--out", out, "Output folder")->required();
   exp->add_option("--topics", topics, "Comma list of topics (default: all)");
+  std::string frame = "world";
+  auto* ros2 = app.add_subcommand("export-ros2",
+                                  "A ROS 2 MCAP (nav_msgs/Odometry, geometry_msgs/PoseStamped, "
+                                  "visualization_msgs/MarkerArray)");
+  ros2->add_option("file", file, "MCAP file")->required();
+  ros2->add_option("--out", out, "The ROS 2 MCAP file to write")->required();
+  ros2->add_option("--frame", frame, "frame_id of the world frame (z up)")->capture_default_str();
   ReplayOptions ro;
   auto* rep = app.add_subcommand("replay", "Republish a recording onto DDS");
   rep->add_option("file", ro.file, "MCAP file")->required();
@@ -283,6 +292,14 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "export: skipping %s\n", what.c_str());
       };
       std::fputs(rec::format_export(out, rec::export_to_dir(file, out, eo)).c_str(), stdout);
+      return 0;
+    }
+    if (*ros2) {
+      if (std::filesystem::exists(out) && std::filesystem::equivalent(out, file)) {
+        std::fprintf(stderr, "blf_rec: export-ros2: --out is the recording itself\n");
+        return 2;
+      }
+      std::fputs(rec::format_export_ros2(out, rec::export_ros2(file, out, frame)).c_str(), stdout);
       return 0;
     }
     if (*rep) return replay(ro);

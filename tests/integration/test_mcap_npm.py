@@ -36,7 +36,8 @@ def require_checker():
     if node is None:
         raise AssertionError("node is not installed: run deploy/setup.sh")
     for pkg in ("@mcap/core", "@mcap/support", "@foxglove/omgidl-parser",
-                "@foxglove/omgidl-serialization"):
+                "@foxglove/omgidl-serialization", "@foxglove/rosmsg",
+                "@foxglove/rosmsg2-serialization"):
         if not (CHECK_DIR / "node_modules" / pkg / "package.json").exists():
             raise AssertionError(f"{CHECK_DIR / 'node_modules' / pkg} is missing: run deploy/setup.sh "
                                  f"(it runs npm ci --prefix tests/mcap_check)")
@@ -127,6 +128,33 @@ class FoxgloveReaders(unittest.TestCase):
 
     def test_cyclonedds_recording(self):
         self.assert_recording("cyclonedds")
+
+    def test_ros2_export_reads_with_ros_readers(self):
+        """blf_rec export-ros2: the Fast DDS recording as Odometry, PoseStamped and MarkerArray,
+        decoded with @foxglove/rosmsg2-serialization against the plant's own trajectory."""
+        out, mcap = self.recorded("fastdds")
+        ros2 = pathlib.Path(self.tmp.name) / "ros2.mcap"
+        r = subprocess.run([str(BIN / "blf_rec"), "export-ros2", str(mcap), "--out", str(ros2)],
+                           capture_output=True, text=True, timeout=120)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        metrics = json.loads((out / "metrics.json").read_text())
+        self.assertIn(f"{metrics['sim_steps']} nav_msgs/msg/Odometry on /blf/odom", r.stdout)
+        c = subprocess.run([self.node, str(CHECK_DIR / "ros2_check.mjs"), str(ros2),
+                            "--trajectory", str(out / "trajectory.csv"), "--metrics",
+                            str(out / "metrics.json")],
+                           capture_output=True, text=True, timeout=120, cwd=CHECK_DIR)
+        self.assertEqual(c.returncode, 0, c.stdout + c.stderr)
+        s = json.loads(c.stdout)
+        self.assertEqual(s["counts"]["/blf/odom"], metrics["sim_steps"])
+        self.assertGreaterEqual(s["checked_rows"], 500)  # 5 s at the trajectory's 100 Hz
+        self.assertGreater(s["markers"], 0)
+        # Its own input as output is refused, and the recording is untouched.
+        before = mcap.read_bytes()
+        r = subprocess.run([str(BIN / "blf_rec"), "export-ros2", str(mcap), "--out", str(mcap)],
+                           capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--out is the recording itself", r.stderr)
+        self.assertEqual(mcap.read_bytes(), before)
 
     def test_corrupted_copy_is_rejected(self):
         """The checker has teeth: one flipped byte in the middle of the file (inside a zstd

@@ -15,6 +15,8 @@
 #include <dds/dds.h>
 
 #include <cstring>
+#include <map>
+#include <mutex>
 #include <string>
 #include <utility>
 #include <vector>
@@ -54,6 +56,14 @@ class Discovery {
     pub_ = sub_ = 0;
   }
 
+  // The writers of other participants, as announced (Participant::remote_writers).
+  std::vector<RemoteWriter> remote_writers() const {
+    std::lock_guard lock(mu_);
+    std::vector<RemoteWriter> out;
+    for (const auto& [k, w] : writers_) out.push_back(w);
+    return out;
+  }
+
   // An endpoint of ours exists on `topic` with type `type`.
   void local(const std::string& topic, const char* type) { emit(t_.add_local(topic, type)); }
 
@@ -89,11 +99,13 @@ class Discovery {
           const std::string key(reinterpret_cast<const char*>(ep->key.v), sizeof ep->key.v);
           if (info[i].instance_state != DDS_IST_ALIVE) {
             t_.remove_remote(key);
+            if (writers) forget_writer(key);
           } else if (info[i].valid_data &&
                      std::memcmp(ep->participant_key.v, self_.v, sizeof self_.v) != 0 &&
                      ep->topic_name != nullptr && ep->type_name != nullptr) {
             auto e = t_.add_remote(key, {writers, ep->topic_name, ep->type_name});
             events.insert(events.end(), e.begin(), e.end());
+            if (writers) remember_writer(key, *ep);
           }
         }
       } catch (...) {  // e.g. bad_alloc: never unwind into Cyclone's C threads
@@ -101,6 +113,32 @@ class Discovery {
       dds_return_loan(rd, buf, n);
       emit(events);
     }
+  }
+
+  void remember_writer(const std::string& key, const dds_builtintopic_endpoint_t& ep) {
+    RemoteWriter w;
+    w.topic = ep.topic_name;
+    w.type = ep.type_name;
+    w.keyed = ep.key.v[15] == 0x02;  // the entity kind: a writer with key (0x03: without)
+    dds_reliability_kind_t rel{};
+    dds_duration_t block = 0;
+    w.reliable = ep.qos != nullptr && dds_qget_reliability(ep.qos, &rel, &block) &&
+                 rel == DDS_RELIABILITY_RELIABLE;
+    dds_durability_kind_t dur{};
+    w.transient_local = ep.qos != nullptr && dds_qget_durability(ep.qos, &dur) &&
+                        dur == DDS_DURABILITY_TRANSIENT_LOCAL;
+    void* ud = nullptr;
+    size_t n = 0;
+    if (ep.qos != nullptr && dds_qget_userdata(ep.qos, &ud, &n) && ud != nullptr) {
+      w.user_data.assign(static_cast<const char*>(ud), n);
+    }
+    dds_free(ud);
+    std::lock_guard lock(mu_);
+    writers_[key] = std::move(w);
+  }
+  void forget_writer(const std::string& key) {
+    std::lock_guard lock(mu_);
+    writers_.erase(key);
   }
 
   void emit(const std::vector<Event>& events) const noexcept {
@@ -117,6 +155,8 @@ class Discovery {
   detail::TypeMismatchTracker t_;
   dds_guid_t self_{};
   dds_entity_t pub_ = 0, sub_ = 0;
+  mutable std::mutex mu_;                        // guards writers_
+  std::map<std::string, RemoteWriter> writers_;  // by GUID key
 };
 
 }  // namespace blf::bus::cyclonedds

@@ -64,6 +64,7 @@ inline QosPtr make_qos(const QosProfile& p, bool writer) {
   // Deleting a writer unregisters its instances but does not dispose them: dispose does not
   // carry across vendors (docs/dds.md), and no service uses it.
   if (writer) dds_qset_writer_data_lifecycle(q.get(), false);
+  if (!p.user_data.empty()) dds_qset_userdata(q.get(), p.user_data.data(), p.user_data.size());
   return q;
 }
 

@@ -20,6 +20,7 @@
 
 #include "bus/cyclonedds/bind_pin.hpp"
 #include "bus/cyclonedds/cdr_endpoints.hpp"
+#include "bus/cyclonedds/foreign.hpp"
 #include "bus/cyclonedds/discovery.hpp"
 #include "bus/cyclonedds/endpoints.hpp"
 #include "bus/cyclonedds/status.hpp"
@@ -215,6 +216,35 @@ class CycParticipant final : public Participant {
     }
     throw BusError("cyclonedds: unknown topic id " + std::to_string(static_cast<int>(topic)));
   }
+
+  std::unique_ptr<RawCdrWriter> make_foreign_writer(ForeignType type, const std::string& name,
+                                                    const QosProfile& qos) override {
+    std::unique_ptr<RawCdrWriter> w;
+    switch (type) {
+      case ForeignType::kRos2Odometry:
+        w = std::make_unique<cyclonedds::CycForeignWriter<nav_msgs_msg_dds__Odometry_>>(pp_, type, name, qos,
+                                                                            handler_);
+        break;
+      case ForeignType::kRos2PoseStamped:
+        w = std::make_unique<cyclonedds::CycForeignWriter<geometry_msgs_msg_dds__PoseStamped_>>(
+            pp_, type, name, qos, handler_);
+        break;
+      case ForeignType::kRos2MarkerArray:
+        w = std::make_unique<cyclonedds::CycForeignWriter<visualization_msgs_msg_dds__MarkerArray_>>(
+            pp_, type, name, qos, handler_);
+        break;
+    }
+    if (!w) throw BusError("cyclonedds: unknown foreign type");
+    discovery_.local(name, foreign_type_name(type));
+    return w;
+  }
+  std::unique_ptr<RawCdrReader> make_foreign_reader(ForeignType type, const std::string& name,
+                                                    const QosProfile& qos) override {
+    auto r = std::make_unique<cyclonedds::CycForeignReader>(pp_, type, name, qos, handler_);
+    discovery_.local(name, foreign_type_name(type));
+    return r;
+  }
+  std::vector<RemoteWriter> remote_writers() const override { return discovery_.remote_writers(); }
 
  private:
   // An endpoint of type T on `name` (empty: the topic's own name `own`), checked for type

@@ -19,6 +19,8 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <map>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -52,8 +54,17 @@ class DiscoveryListener final : public dds::DomainParticipantListener {
   DiscoveryListener(const EventHandler& h, detail::TypeMismatchTracker& t) : h_(h), t_(t) {}
 
   void on_publisher_discovery(dds::DomainParticipant* p, frtps::WriterDiscoveryInfo&& i) override {
-    endpoint(p, i.info.guid(), i.status == frtps::WriterDiscoveryInfo::REMOVED_WRITER, true,
-             i.info.topicName().to_string(), i.info.typeName().to_string());
+    const bool removed = i.status == frtps::WriterDiscoveryInfo::REMOVED_WRITER;
+    endpoint(p, i.info.guid(), removed, true, i.info.topicName().to_string(),
+             i.info.typeName().to_string());
+    remember(p, i, removed);
+  }
+  // The writers of other participants, as announced (Participant::remote_writers).
+  std::vector<RemoteWriter> remote_writers() const {
+    std::lock_guard lock(mu_);
+    std::vector<RemoteWriter> out;
+    for (const auto& [k, w] : writers_) out.push_back(w);
+    return out;
   }
   void on_subscriber_discovery(dds::DomainParticipant* p, frtps::ReaderDiscoveryInfo&& i) override {
     endpoint(p, i.info.guid(), i.status == frtps::ReaderDiscoveryInfo::REMOVED_READER, false,
@@ -92,8 +103,33 @@ class DiscoveryListener final : public dds::DomainParticipantListener {
     }
   }
 
+  void remember(dds::DomainParticipant* p, const frtps::WriterDiscoveryInfo& i,
+                bool removed) noexcept {
+    try {
+      const frtps::GUID_t& g = i.info.guid();
+      if (p != nullptr && g.guidPrefix == p->guid().guidPrefix) return;
+      std::lock_guard lock(mu_);
+      if (removed) {
+        writers_.erase(guid_key(g));
+        return;
+      }
+      const auto& q = i.info.m_qos;
+      const auto& ud = q.m_userData.getValue();
+      writers_[guid_key(g)] =
+          RemoteWriter{i.info.topicName().to_string(),
+                       i.info.typeName().to_string(),
+                       i.info.topicKind() == frtps::WITH_KEY,
+                       q.m_reliability.kind == dds::RELIABLE_RELIABILITY_QOS,
+                       q.m_durability.kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS,
+                       std::string(ud.begin(), ud.end())};
+    } catch (...) {  // never unwind into a Fast DDS thread
+    }
+  }
+
   const EventHandler& h_;
   detail::TypeMismatchTracker& t_;
+  mutable std::mutex mu_;                        // guards writers_
+  std::map<std::string, RemoteWriter> writers_;  // by GUID key
 };
 
 }  // namespace blf::bus::fastdds_impl

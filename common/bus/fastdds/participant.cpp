@@ -19,6 +19,7 @@
 
 #include "bus/fastdds/core.hpp"
 #include "bus/fastdds/endpoints.hpp"
+#include "bus/fastdds/foreign.hpp"
 #include "bus/fastdds/qos_map.hpp"
 
 namespace blf::bus {
@@ -78,6 +79,18 @@ class FastParticipant final : public Participant {
 #undef BLF_FAST_CDR_WRITER
     }
     throw BusError("Fast DDS: unknown topic id " + std::to_string(static_cast<int>(topic)));
+  }
+
+  std::unique_ptr<RawCdrWriter> make_foreign_writer(ForeignType type, const std::string& name,
+                                                    const QosProfile& qos) override {
+    return std::make_unique<FastForeignWriter>(core_, type, name, qos);
+  }
+  std::unique_ptr<RawCdrReader> make_foreign_reader(ForeignType type, const std::string& name,
+                                                    const QosProfile& qos) override {
+    return std::make_unique<FastForeignReader>(core_, type, name, qos);
+  }
+  std::vector<RemoteWriter> remote_writers() const override {
+    return core_->discovery.remote_writers();
   }
 
  private:

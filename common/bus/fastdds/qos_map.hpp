@@ -93,6 +93,7 @@ void map_common(const QosProfile& p, Q& q) {
   if (p.deadline) q.deadline().period = to_duration(*p.deadline);
   q.liveliness().kind = dds::AUTOMATIC_LIVELINESS_QOS;
   if (p.liveliness_lease) q.liveliness().lease_duration = to_duration(*p.liveliness_lease);
+  if (!p.user_data.empty()) q.user_data().setValue({p.user_data.begin(), p.user_data.end()});
   // Same-host data sharing bypasses the transports the loopback profile pins (and leaves
   // segments in /dev/shm when a process is killed), so by default all traffic goes through the
   // profile's transports. With shared memory asked for (shared_memory_requested()), Fast DDS
