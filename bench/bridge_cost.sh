@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# The cost of blf_bridge (docs/bridge.md) to the lockstep real-time factor of S1 on Fast DDS:
-# flights without the bridge, with it and no client, and with it and one Foxglove client
-# (tests/mcap_check/bridge_check.mjs) subscribed to every channel. Runs alternate (plain, bridge,
-# client, plain, ...) so that a drift of the machine's speed hits all three alike. Loopback only.
+# The cost of blf_bridge (docs/bridge.md) and ros2_mirror (docs/ros2.md) to the lockstep
+# real-time factor of S1 on Fast DDS: flights without either; with the bridge and no client; with
+# it and one Foxglove client (tests/mcap_check/bridge_check.mjs) subscribed to every channel; with
+# the mirror (no ROS 2 reader); with both tools and no client. Runs alternate (plain, bridge,
+# client, mirror, both, plain, ...) so that a drift of the machine's speed hits all alike.
+# Loopback only.
 #
 # Usage: bench/bridge_cost.sh [--runs N] [--seconds S]
 #   --runs N     flights per setting (default 5; the median is reported)
@@ -35,6 +37,8 @@ fly() {  # SETTING RUN
   local out=$work/fly_$1_$2 extra=()
   case $1 in
     bridge) extra=(--bridge "$port") ;;
+    mirror) extra=(--ros2-mirror) ;;
+    both) extra=(--bridge "$port" --ros2-mirror) ;;
     client) extra=(--bridge "$port" --bridge-opt=--wait-clients=1)
       timeout -k 5 120 node "$root/tests/mcap_check/bridge_check.mjs" --url "ws://127.0.0.1:$port" \
         --timeout-s 100 >"$out.client.json" 2>&1 &
@@ -51,7 +55,7 @@ fly() {  # SETTING RUN
   fi
 }
 for i in $(seq "$runs"); do
-  for setting in plain bridge client; do fly $setting "$i"; done
+  for setting in plain bridge client mirror both; do fly $setting "$i"; done
 done
 
 python3 - "$work" "$runs" "$seconds" "$root/bench/results/bridge_cost.json" <<'PY'
@@ -60,7 +64,7 @@ work, runs, seconds, dest = pathlib.Path(sys.argv[1]), int(sys.argv[2]), sys.arg
 res = {"date": time.strftime("%Y-%m-%d"), "machine": f"{platform.node()} {platform.machine()}",
        "scenario": "s1_stationary", "seconds": float(seconds), "vendor": "fastdds", "runs": runs,
        "real_time_factor": {}}
-for s in ("plain", "bridge", "client"):
+for s in ("plain", "bridge", "client", "mirror", "both"):
     rtf = [json.loads((work / f"fly_{s}_{i}" / "metrics.json").read_text())["real_time_factor"]
            for i in range(1, runs + 1)]
     res["real_time_factor"][s] = {"median": statistics.median(rtf), "all": rtf}

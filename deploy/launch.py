@@ -324,9 +324,9 @@ class Launcher:
             return self.status.get(name, {}).get("state")
 
     def common_args(self, name, expect=True):
-        args = [str(self.bin / EXECUTABLE.get(name, name)), "--scenario", self.a.scenario, "--mode", self.a.mode,
-                "--out", str(self.out), "--domain", str(self.a.domain), "--vendor",
-                self.a.vendors[name], "--input-timeout", str(self.a.input_timeout)]
+        args = [str(self.bin / EXECUTABLE.get(name, name)), "--scenario", self.a.scenario,
+                "--mode", self.a.mode, "--out", str(self.out), "--domain", str(self.a.domain),
+                "--vendor", self.a.vendors[name], "--input-timeout", str(self.a.input_timeout)]
         for s in self.a.set:
             args += ["--set", s]
         if expect:  # (not while validating: the flight is what --validate tells)
@@ -594,8 +594,9 @@ class Launcher:
         return 130
 
     def spare(self, name, what, t0):
-        """The tools are outside the control loop: the flight goes on without the bridge, and
-        without the recorder unless --recorder-fatal. True if `name` is spared (reported once)."""
+        """The tools are outside the control loop: the flight goes on without the bridge or the
+        ROS 2 mirror, and without the recorder unless --recorder-fatal. True if `name` is spared
+        (reported once)."""
         if name not in TOOLS or (name == "recorder" and self.a.recorder_fatal):
             return False
         if name not in self.lost:

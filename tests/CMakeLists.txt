@@ -259,12 +259,14 @@ blf_python_tests(test_bridge bridge 300
   Bridge.test_a_cyclone_bridge_on_a_fastdds_flight
   Bridge.test_a_stalled_client_loses_frames_not_the_flight
   Bridge.test_live_page_shows_the_flight_in_chromium
+  Bridge.test_nobody_watching_means_no_reader
   Bridge.test_a_port_in_use_is_a_clear_error)
 # The ROS 2 mirror on the wire (docs/ros2.md): discovery names, QoS and type hashes, payloads
 # decoded with @foxglove/rosmsg2-serialization, across vendors.
 blf_python_tests(test_ros2_mirror bridge 300
   Ros2Mirror.test_fastdds_mirror_seen_from_cyclonedds
   Ros2Mirror.test_cyclonedds_mirror_seen_from_fastdds
+  Ros2Mirror.test_without_a_ros_reader_the_mirror_reads_nothing
   TypeHashes.test_the_hash_function_gives_what_ros2_generates)
 blf_python_tests(test_fault_matrix faults 300 FaultMatrix.test_small_grid
                  FaultMatrix.test_bad_input_is_a_clear_error)

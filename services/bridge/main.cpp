@@ -8,6 +8,9 @@
 //    by margin, and the goal, for Foxglove's 3D panel;
 //  - /blf/live (blf.LiveView, JSON): what the page at http://127.0.0.1:PORT/ draws.
 // Each client has a bounded drop-oldest queue: a slow client loses frames, never the flight.
+// Nobody watching costs the flight nothing: a topic's DDS reader is made only once a client
+// subscribes to its channel (or to the scene, for the topics the scene is made of; with
+// --linger-s, the scene's from the start).
 #include <cmath>
 #include <ctime>
 #include <fstream>
@@ -29,17 +32,18 @@ constexpr int kBridgeDepth = 4096;  // as the recorder's: no loss while a frame 
 struct Topic {
   std::uint32_t channel = 0;
   std::string name;
-  std::unique_ptr<bus::RawCdrReader> reader;
+  bool in_scene = false;                      // the scene and the live view are made of it
+  std::unique_ptr<bus::RawCdrReader> reader;  // null until someone watches
+  std::function<void(Topic&)> open;           // makes `reader` (and `take`)
   std::uint64_t received = 0;
   // Takes one sample, feeds the scene, and returns its simulated time (or -1 without one).
   std::function<bool(bus::CdrSample&, bridge::SceneModel&, double& sim_time_s)> take;
 };
 
 template <class T>
-void bind(Topic& t, bus::Participant& p, const bus::QosProfile& q) {
-  t.reader = p.make_cdr_reader(bus::TopicOf<T>::id, q);
-  auto* r = t.reader.get();
-  t.take = [r](bus::CdrSample& s, bridge::SceneModel& scene, double& sim_time_s) {
+std::function<bool(bus::CdrSample&, bridge::SceneModel&, double&)> take_into_scene(
+    bus::RawCdrReader* r) {
+  return [r](bus::CdrSample& s, bridge::SceneModel& scene, double& sim_time_s) {
     T m;
     if (!r->take(s, &m)) return false;
     if constexpr (requires { m.stamp.sim_time_s; }) sim_time_s = m.stamp.sim_time_s;
@@ -51,6 +55,17 @@ void bind(Topic& t, bus::Participant& p, const bus::QosProfile& q) {
       scene.on_status(Topology::standard().name_of(m.service), m);
     }
     return true;
+  };
+}
+
+template <class T>
+void bind(Topic& t, bus::Participant& p, const bus::QosProfile& q) {
+  t.in_scene = std::is_same_v<T, msg::VehicleState> || std::is_same_v<T, msg::ObstacleTruth> ||
+               std::is_same_v<T, msg::ControllerDiagnostics> ||
+               std::is_same_v<T, msg::NavigationGoal> || std::is_same_v<T, msg::ServiceStatus>;
+  t.open = [&p, q](Topic& self) {
+    self.reader = p.make_cdr_reader(bus::TopicOf<T>::id, q);
+    self.take = take_into_scene<T>(self.reader.get());
   };
 }
 
@@ -137,6 +152,34 @@ int main(int argc, char** argv) {
     s.wait_for(
         [&] { return server.subscribed_clients() >= static_cast<std::size_t>(wait_clients); },
         std::to_string(wait_clients) + " subscribed bridge clients (--wait-clients)");
+    // The readers of what is watched; returns how many it made.
+    auto open_watched = [&] {
+      // --linger-s asks to show the final state to a viewer who comes late: the scene is kept
+      // from the start.
+      const bool scene_watched =
+          linger_s > 0.0 || server.subscribed(scene_channel) || server.subscribed(live_channel);
+      int opened = 0;
+      for (Topic& t : topics) {
+        if (t.reader || !(server.subscribed(t.channel) || (t.in_scene && scene_watched))) continue;
+        t.open(t);
+        ++opened;
+      }
+      return opened;
+    };
+    open_watched();
+    // With clients waited for, their readers match the flight's writers before it starts, so that
+    // they see it from step 0 (as the recorder: docs/recording.md).
+    const Topology& topo = Topology::standard();
+    s.wait_for(
+        [&] {
+          for (const Topic& t : topics) {
+            if (t.reader && topo.written_among(t.name, s.expected()) &&
+                t.reader->matched_writers() == 0)
+              return false;
+          }
+          return true;
+        },
+        "a writer on every watched topic");
     s.mark_ready();
 
     const bool sim_time = s.lockstep();
@@ -162,6 +205,7 @@ int main(int argc, char** argv) {
     auto drain = [&] {
       bool any = false;
       for (Topic& t : topics) {
+        if (!t.reader) continue;
         double sim_s = -1.0;
         while (t.take(sample, scene, sim_s)) {
           any = true;
@@ -192,14 +236,28 @@ int main(int argc, char** argv) {
       return any;
     };
 
-    std::int64_t finished_at = 0, last_sample = runtime::monotonic_ns();
+    std::int64_t finished_at = 0, last_sample = runtime::monotonic_ns(), next_look = 0;
+    bus::RawCdrReader* waiter = nullptr;  // the first reader made: waited on when idle
     while (!runtime::stop_requested()) {
       const bool any = drain();
       const std::int64_t now = runtime::monotonic_ns();
+      if (now >= next_look) {  // a new subscription: its reader (10 times a second)
+        open_watched();
+        for (const Topic& t : topics) {
+          if (waiter == nullptr && t.reader) waiter = t.reader.get();
+        }
+        next_look = now + 100'000'000;
+      }
       if (any) last_sample = now;
       if (finished_at == 0 && s.plant_finished()) finished_at = now;
       if (finished_at != 0 && now - last_sample > 300'000'000) break;
-      if (!any) topics.front().reader->wait(std::chrono::microseconds(500));
+      if (!any) {
+        if (waiter != nullptr) {
+          waiter->wait(std::chrono::microseconds(500));
+        } else {
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+      }
       s.heartbeat(0);
     }
     drain();
@@ -231,7 +289,12 @@ int main(int argc, char** argv) {
     }
     spdlog::info("bridged {} samples to {} clients", total, clients.size());
     s.set_state(svc::ServiceState::kFinished);
+    nlohmann::json opened = nlohmann::json::array();  // the topics someone watched
+    for (const Topic& t : topics) {
+      if (t.reader) opened.push_back(t.name);
+    }
     s.write_stats({{"port", server.port()},
+                   {"readers", opened},
                    {"received", per_topic},
                    {"scene_updates", scene_sent},
                    {"queue_limit", queue},

@@ -8,9 +8,11 @@
 // default ROS 2 QoS (reliable, volatile, keep last 10) and the Jazzy type hash in USER_DATA. A
 // ROS 2 machine on the same domain sees them as /blf/odom, ... (`ros2 topic echo /blf/odom`).
 // Stamps are simulated time in lockstep (as use_sim_time), CLOCK_REALTIME in real time.
+// With no ROS 2 reader it reads nothing: its DDS readers are made when the first one matches.
 #include <cmath>
 #include <ctime>
 #include <map>
+#include <thread>
 
 #include "common/ros2_types.hpp"
 #include "common/service.hpp"
@@ -73,9 +75,23 @@ int main(int argc, char** argv) {
       q.history_depth = std::max(q.history_depth, 4096);
       return q;
     };
-    bus::Reader<msg::VehicleState> state_in(pp, deep(bus::TopicId::kVehicleState));
-    bus::Reader<msg::ObstacleTruth> truth_in(pp, deep(bus::TopicId::kObstacleTruth));
-    bus::Reader<msg::ControllerDiagnostics> diag_in(pp, deep(bus::TopicId::kControllerDiagnostics));
+    std::unique_ptr<bus::Reader<msg::VehicleState>> state_in;
+    std::unique_ptr<bus::Reader<msg::ObstacleTruth>> truth_in;
+    std::unique_ptr<bus::Reader<msg::ControllerDiagnostics>> diag_in;
+    auto watched = [&] {
+      for (const auto& [name, o] : out) {
+        if (o.writer->matched_readers() > 0) return true;
+      }
+      return false;
+    };
+    auto open = [&] {
+      state_in =
+          std::make_unique<bus::Reader<msg::VehicleState>>(pp, deep(bus::TopicId::kVehicleState));
+      truth_in =
+          std::make_unique<bus::Reader<msg::ObstacleTruth>>(pp, deep(bus::TopicId::kObstacleTruth));
+      diag_in = std::make_unique<bus::Reader<msg::ControllerDiagnostics>>(
+          pp, deep(bus::TopicId::kControllerDiagnostics));
+    };
     // The scenario's obstacles, in its order (ControllerDiagnostics' arrays follow it).
     std::vector<ros2::Sphere> spheres;
     std::map<std::uint32_t, std::size_t> index;
@@ -94,6 +110,12 @@ int main(int argc, char** argv) {
           return true;
         },
         std::to_string(wait_readers) + " ROS 2 readers on each topic (--wait-readers)");
+    if (watched()) {
+      open();
+      // Waited-for readers see the flight from step 0: the flight's writers first.
+      s.wait_for([&] { return state_in->matched_writers() > 0 && truth_in->matched_writers() > 0; },
+                 "the plant's VehicleState and ObstacleTruth");
+    }
     s.mark_ready();
 
     const bool sim_time = s.lockstep();
@@ -117,21 +139,28 @@ int main(int argc, char** argv) {
     };
     std::int64_t finished_at = 0, last_sample = runtime::monotonic_ns();
     while (!runtime::stop_requested()) {
+      if (!state_in) {  // nobody watching yet
+        if (watched()) open();
+        if (finished_at == 0 && s.plant_finished()) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        s.heartbeat(0);
+        continue;
+      }
       bool any = false;
       msg::ObstacleTruth t;
-      while (truth_in.take(t)) {
+      while (truth_in->take(t)) {
         any = true;
         if (auto it = index.find(t.obstacle_id); it != index.end())
           spheres[it->second].position_m = t.position_m;
       }
       msg::ControllerDiagnostics d;
-      while (diag_in.take(d)) {
+      while (diag_in->take(d)) {
         any = true;
         for (std::size_t i = 0; i < spheres.size() && i < d.obstacle_count; ++i)
           spheres[i].radius_m = d.safety_radius_m[i];
       }
       msg::VehicleState v;
-      while (state_in.take(v)) {
+      while (state_in->take(v)) {
         any = true;
         if (!have_state || v.stamp.sim_time_s >= state.stamp.sim_time_s) state = v;
         have_state = true;
@@ -149,7 +178,7 @@ int main(int argc, char** argv) {
       if (any) last_sample = now;
       if (finished_at == 0 && s.plant_finished()) finished_at = now;
       if (finished_at != 0 && now - last_sample > 300'000'000) break;
-      if (!any) state_in.wait(std::chrono::milliseconds(1));
+      if (!any) state_in->wait(std::chrono::milliseconds(1));
       s.heartbeat(0);
     }
     // Reliable: what was written reaches the readers matched now before the writers go.
@@ -160,7 +189,10 @@ int main(int argc, char** argv) {
     }
     spdlog::info("mirrored {} states to ROS 2", out["odom"].published);
     s.set_state(svc::ServiceState::kFinished);
-    s.write_stats({{"topics", stats}, {"rate_hz", rate_hz}, {"frame", frame}});
+    s.write_stats({{"topics", stats},
+                   {"rate_hz", rate_hz},
+                   {"frame", frame},
+                   {"read_the_flight", state_in != nullptr}});  // false: no ROS 2 reader came
     return 0;
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

@@ -162,6 +162,24 @@ class Bridge(unittest.TestCase):
                                delta=0.0005)
         self.assert_bitwise(out)
 
+    def test_nobody_watching_means_no_reader(self):
+        """Without a client the bridge reads nothing of the flight: no DDS reader, no cost. A
+        client of VehicleState alone gets that one reader."""
+        out, m = self.fly("idle", free_port())
+        bridge = m["services"]["bridge"]
+        self.assertEqual(bridge["readers"], [])
+        self.assertEqual(sum(bridge["received"].values()), 0)
+        port = free_port()
+        client = node_script("bridge_check.mjs", "--url", f"ws://127.0.0.1:{port}", "--topics",
+                             "VehicleState", "--min-messages", 1000)
+        self.addCleanup(end_process, client)
+        out, m = self.fly("one_topic", port, "--bridge-opt=--wait-clients=1")
+        rc, got = said(client)
+        self.assertEqual(rc, 0, got["errors"])
+        self.assertEqual(m["services"]["bridge"]["readers"], ["VehicleState"])
+        self.assertEqual(list(got["topics"]), ["VehicleState"])
+        self.assertEqual(got["topics"]["VehicleState"]["count"], DURATION_S * 1000 + 1)
+
     def test_a_port_in_use_is_a_clear_error(self):
         with socket.socket() as s:
             s.bind(("127.0.0.1", 0))

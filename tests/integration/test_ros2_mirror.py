@@ -108,6 +108,19 @@ class Ros2Mirror(unittest.TestCase):
         self.check("cyclonedds", "fastdds")
 
 
+    def test_without_a_ros_reader_the_mirror_reads_nothing(self):
+        out = pathlib.Path(self.tmp.name) / "unwatched"
+        r = subprocess.run(
+            [sys.executable, str(ROOT / "deploy" / "launch.py"), str(S1), "--out", str(out),
+             "--domain", str(fresh_domain()), "--bin-dir", str(BIN), "--quiet", "--ros2-mirror",
+             "--set", f"duration_s={DURATION_S}"],
+            capture_output=True, text=True, timeout=240, env=dds_env())
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        mirror = json.loads((out / "metrics.json").read_text())["services"]["ros2_mirror"]
+        self.assertFalse(mirror["read_the_flight"])
+        self.assertEqual(mirror["topics"]["rt/blf/odom"]["published"], 0)
+
+
 class TypeHashes(unittest.TestCase):
     def test_the_hash_function_gives_what_ros2_generates(self):
         """ros2_hash.rihs01 itself, on hand-written definitions of two small types whose

@@ -4,7 +4,7 @@
 // CDR payloads, decoded from the schema each channel advertises.
 //
 //   node bridge_check.mjs --url ws://127.0.0.1:PORT [--recording FILE.mcap] [--stall-s S]
-//        [--timeout-s T] [--min-messages N]
+//        [--timeout-s T] [--min-messages N] [--topics A,B]
 //
 // It connects (retrying until the bridge listens), subscribes to every channel and takes
 // everything until the bridge closes the connection. --stall-s: it stops reading its socket for
@@ -44,6 +44,8 @@ const recording = opt("--recording");
 const stallS = Number(opt("--stall-s", "0"));
 const timeoutS = Number(opt("--timeout-s", "120"));
 const minMessages = Number(opt("--min-messages", "1"));
+// --topics A,B: subscribe to these channels only (default: every channel), and check only them.
+const only = opt("--topics") ? new Set(opt("--topics").split(",")) : null;
 const errors = [];
 const fail = (what) => { if (errors.length < 20) errors.push(what); };
 
@@ -81,7 +83,7 @@ function listen(client, ws) {
           fail(`${ch.topic}: advertised schema does not parse: ${e.message}`);
         }
       }
-      subs.set(client.subscribe(ch.id), ch);
+      if (!only || only.has(ch.topic)) subs.set(client.subscribe(ch.id), ch);
     }
     if (stallS > 0) {  // a slow client: nothing read for a while
       ws._socket.pause();
@@ -158,7 +160,9 @@ if ((perTopic.VehicleState?.count ?? 0) < minMessages) {
 }
 
 // scene
-if (!lastScene) {
+if (only && !only.has("/blf/scene")) {
+  // not asked for
+} else if (!lastScene) {
   fail("no /blf/scene message");
 } else {
   const ids = new Set(lastScene.entities.map((e) => e.id));
