@@ -208,6 +208,9 @@ def parse_args(argv):
             p.error(f"--pin {item}: expected SERVICE=CPUS with SERVICE in {', '.join(a.services)} "
                     f"and CPUS a list of 0-{ncpu - 1} such as 1 or 0-1")
         a.pins[svc] = cpus
+    if a.secure is not None and a.ros2_mirror:
+        p.error("--ros2-mirror with --secure: the keystore's permissions grant the project's own "
+                "topics only, and DDS-Security refuses a writer on rt/blf/* (docs/ros2.md)")
     if a.secure is not None and len(set(a.vendors.values())) > 1:
         p.error("--secure with services on both vendors: " + MIXED_SECURE_REASON)
     if a.stops and a.mode != "realtime":

@@ -267,6 +267,7 @@ blf_python_tests(test_ros2_mirror bridge 300
   Ros2Mirror.test_fastdds_mirror_seen_from_cyclonedds
   Ros2Mirror.test_cyclonedds_mirror_seen_from_fastdds
   Ros2Mirror.test_without_a_ros_reader_the_mirror_reads_nothing
+  Ros2Mirror.test_secure_flights_refuse_the_mirror_with_the_reason
   TypeHashes.test_the_hash_function_gives_what_ros2_generates)
 blf_python_tests(test_fault_matrix faults 300 FaultMatrix.test_small_grid
                  FaultMatrix.test_bad_input_is_a_clear_error)

@@ -121,6 +121,15 @@ class Ros2Mirror(unittest.TestCase):
         self.assertEqual(mirror["topics"]["rt/blf/odom"]["published"], 0)
 
 
+    def test_secure_flights_refuse_the_mirror_with_the_reason(self):
+        r = subprocess.run([sys.executable, str(ROOT / "deploy" / "launch.py"), str(S1),
+                            "--ros2-mirror", "--secure", str(pathlib.Path(self.tmp.name) / "ks")],
+                           capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+        self.assertIn("--ros2-mirror with --secure", r.stderr)
+        self.assertFalse((pathlib.Path(self.tmp.name) / "ks").exists())  # refused before it
+
+
 class TypeHashes(unittest.TestCase):
     def test_the_hash_function_gives_what_ros2_generates(self):
         """ros2_hash.rihs01 itself, on hand-written definitions of two small types whose
