@@ -1,6 +1,7 @@
 """What the Python integration tests share: where the binaries are, the loopback DDS environment,
 and a fresh DDS domain per launch."""
 import csv
+import json
 import os
 import pathlib
 import subprocess
@@ -57,6 +58,15 @@ def end_process(p):
             p.kill()
             p.wait()
     assert not alive(p.pid)
+
+
+def last_json(text):
+    """The last line of a tool's stdout that is a JSON object, or None. Fast DDS writes its own
+    log lines (e.g. a refused DDS-Security handshake) to the same stdout, at any moment."""
+    for line in reversed(text.splitlines()):
+        if line.startswith("{"):
+            return json.loads(line)
+    return None
 
 
 def rows(path):

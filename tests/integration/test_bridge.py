@@ -14,7 +14,7 @@ import tempfile
 import time
 import unittest
 
-from blf_testing import BIN, ROOT, dds_env, end_process, fresh_domain, rows
+from blf_testing import BIN, ROOT, dds_env, end_process, fresh_domain, last_json, rows
 
 S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
 CHECK_DIR = ROOT / "tests" / "mcap_check"
@@ -36,9 +36,9 @@ def node_script(name, *args):
 
 def said(p, timeout=60):
     out, err = p.communicate(timeout=timeout)
-    lines = out.strip().splitlines()
-    assert lines, f"exit {p.returncode}, nothing on stdout; {err[-2000:]}"
-    return p.returncode, json.loads(lines[-1])
+    got = last_json(out)
+    assert got is not None, f"exit {p.returncode}, no JSON on stdout; {err[-2000:]}"
+    return p.returncode, got
 
 
 class Bridge(unittest.TestCase):

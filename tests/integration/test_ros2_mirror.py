@@ -15,7 +15,7 @@ import sys
 import tempfile
 import unittest
 
-from blf_testing import BIN, ROOT, dds_env, end_process, fresh_domain, rows
+from blf_testing import BIN, ROOT, dds_env, end_process, fresh_domain, last_json, rows
 from ros2_hash import rihs01
 
 S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
@@ -54,7 +54,11 @@ class Ros2Mirror(unittest.TestCase):
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                  env=dds_env())
         self.addCleanup(end_process, probe)
-        self.assertIn("ready", probe.stdout.readline())
+        for _ in range(100):  # its "ready" line (Fast DDS may log lines of its own first)
+            line = probe.stdout.readline()
+            if not line or line.startswith('{"probe"'):
+                break
+        self.assertIn("ready", line)
         out = pathlib.Path(self.tmp.name) / f"{mirror_vendor}_{probe_vendor}"
         r = subprocess.run(
             [sys.executable, str(ROOT / "deploy" / "launch.py"), str(S1), "--out", str(out),
@@ -66,7 +70,8 @@ class Ros2Mirror(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         text, err = probe.communicate(timeout=60)
         self.assertEqual(probe.returncode, 0, err)
-        seen = json.loads(text.strip().splitlines()[-1])
+        seen = last_json(text)
+        self.assertIsNotNone(seen, text[-2000:])
         (out / "probe.json").write_text(json.dumps(seen))
         return out, seen
 

@@ -14,7 +14,7 @@ import tempfile
 import time
 import unittest
 
-from blf_testing import BIN, ROOT, dds_env, end_process, fresh_domain, rows
+from blf_testing import BIN, ROOT, dds_env, end_process, fresh_domain, last_json, rows
 
 S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
 KEYSTORE_SH = ROOT / "deploy" / "keystore.sh"
@@ -169,9 +169,9 @@ class SecureFlight(unittest.TestCase):
         said = {}
         for name, p in rogues.items():
             end(p)
-            lines = p.stdout.read().strip().splitlines()
-            self.assertTrue(lines, f"{name}: exit {p.returncode}, no summary; {p.stderr.read()}")
-            said[name] = json.loads(lines[-1])
+            said[name] = last_json(p.stdout.read())
+            self.assertIsNotNone(said[name],
+                                 f"{name}: exit {p.returncode}, no summary; {p.stderr.read()}")
         return json.loads((out / "metrics.json").read_text()), out, said, rogues
 
     def check(self, vendor, *extra):
