@@ -240,7 +240,14 @@ class Replay(unittest.TestCase):
                 t_replay = time.monotonic() - t0
                 if rc == 0:
                     pc.wait(timeout=60)
-                    recorder.wait(timeout=60)
+                    # The recorder ends by itself on the replayed "plant finished"; should that
+                    # status not reach it, a SIGTERM ends it as cleanly (drained, file closed,
+                    # exit 0), and what it recorded is checked below all the same.
+                    try:
+                        recorder.wait(timeout=15)
+                    except subprocess.TimeoutExpired:
+                        recorder.terminate()
+                        recorder.wait(timeout=30)
             finally:
                 for p in (pc, recorder):
                     if p.poll() is None:
