@@ -75,6 +75,26 @@ def rows(path):
         return list(csv.DictReader(f))
 
 
+def inprocess_reference(scenario, out, *sets):
+    """Flies `scenario` with blf_inprocess into `out` (each of `sets` a --set KEY=VALUE); the
+    reference a distributed lockstep flight must equal bit for bit."""
+    cmd = [str(BIN / "blf_inprocess"), str(scenario), "--out", str(out)]
+    for kv in sets:
+        cmd += ["--set", kv]
+    subprocess.run(cmd, check=True, capture_output=True)
+    return out
+
+
+def trajectory_tables(out, ref):
+    """The trajectory.csv of runs `out` and `ref` as rows of text fields, over the columns of
+    `out` (a distributed run writes a subset of the in-process runner's): equal tables mean a
+    bitwise equal flight."""
+    got = rows(pathlib.Path(out) / "trajectory.csv")
+    cols = list(got[0].keys())
+    want = rows(pathlib.Path(ref) / "trajectory.csv")
+    return [[r[c] for c in cols] for r in got], [[r[c] for c in cols] for r in want]
+
+
 def dds_env():
     """The environment that pins both vendors to loopback (deploy/dds/)."""
     env = dict(os.environ)

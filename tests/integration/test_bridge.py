@@ -14,7 +14,8 @@ import tempfile
 import time
 import unittest
 
-from blf_testing import BIN, ROOT, dds_env, end_process, fresh_domain, last_json, rows
+from blf_testing import (BIN, ROOT, dds_env, end_process, fresh_domain, inprocess_reference,
+                         last_json, rows, trajectory_tables)
 
 S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
 CHECK_DIR = ROOT / "tests" / "mcap_check"
@@ -49,8 +50,7 @@ class Bridge(unittest.TestCase):
                                "(it runs npm ci --prefix tests/mcap_check)")
         cls.tmp = tempfile.TemporaryDirectory(prefix="blf_bridge_")
         cls.ref = pathlib.Path(cls.tmp.name) / "ref"
-        subprocess.run([str(BIN / "blf_inprocess"), str(S1), "--out", str(cls.ref), "--set",
-                        f"duration_s={DURATION_S}"], check=True, capture_output=True)
+        inprocess_reference(S1, cls.ref, f"duration_s={DURATION_S}")
 
     @classmethod
     def tearDownClass(cls):
@@ -68,11 +68,8 @@ class Bridge(unittest.TestCase):
         return out, json.loads((out / "metrics.json").read_text())
 
     def assert_bitwise(self, out, ref=None):
-        ref = ref or self.ref
-        cols = list(rows(out / "trajectory.csv")[0].keys())
-        got = [[r[c] for c in cols] for r in rows(out / "trajectory.csv")]
-        want = [[r[c] for c in cols] for r in rows(ref / "trajectory.csv")]
-        self.assertEqual(got, want, "the flight with the bridge differs from in-process")
+        self.assertEqual(*trajectory_tables(out, ref or self.ref),
+                         "the flight with the bridge differs from in-process")
 
     def check_stream(self, name, *extra):
         port = free_port()
@@ -114,9 +111,7 @@ class Bridge(unittest.TestCase):
         out, m = self.fly("stalled", port, "--bridge-opt=--queue=256",
                           "--bridge-opt=--wait-clients=2",
                           "--set", "duration_s=10")  # more than the sockets' buffers hold
-        ref10 = pathlib.Path(self.tmp.name) / "ref10"
-        subprocess.run([str(BIN / "blf_inprocess"), str(S1), "--out", str(ref10), "--set",
-                        "duration_s=10"], check=True, capture_output=True)
+        ref10 = inprocess_reference(S1, pathlib.Path(self.tmp.name) / "ref10", "duration_s=10")
         self.assert_bitwise(out, ref10)
         rc, got = said(reader)
         self.assertEqual(rc, 0, got["errors"])

@@ -15,7 +15,8 @@ import sys
 import tempfile
 import unittest
 
-from blf_testing import BIN, ROOT, dds_env, end_process, fresh_domain, last_json, rows
+from blf_testing import (BIN, ROOT, dds_env, end_process, fresh_domain, inprocess_reference,
+                         last_json, rows, trajectory_tables)
 from ros2_hash import rihs01
 
 S1 = ROOT / "deploy" / "scenarios" / "s1_stationary.yaml"
@@ -40,8 +41,7 @@ class Ros2Mirror(unittest.TestCase):
     def setUpClass(cls):
         cls.tmp = tempfile.TemporaryDirectory(prefix="blf_ros2_")
         cls.ref = pathlib.Path(cls.tmp.name) / "ref"
-        subprocess.run([str(BIN / "blf_inprocess"), str(S1), "--out", str(cls.ref), "--set",
-                        f"duration_s={DURATION_S}"], check=True, capture_output=True)
+        inprocess_reference(S1, cls.ref, f"duration_s={DURATION_S}")
 
     @classmethod
     def tearDownClass(cls):
@@ -102,9 +102,7 @@ class Ros2Mirror(unittest.TestCase):
         m = json.loads((out / "metrics.json").read_text())
         self.assertEqual(m["services"]["ros2_mirror"]["topics"]["rt/blf/odom"]["published"],
                          DURATION_S * 50 + 1)
-        cols = list(rows(out / "trajectory.csv")[0].keys())
-        self.assertEqual([[r[k] for k in cols] for r in rows(out / "trajectory.csv")],
-                         [[r[k] for k in cols] for r in rows(self.ref / "trajectory.csv")])
+        self.assertEqual(*trajectory_tables(out, self.ref))
 
     def test_fastdds_mirror_seen_from_cyclonedds(self):
         self.check("fastdds", "cyclonedds")

@@ -53,17 +53,17 @@ inline void serialized(const ddsi_serdata& d, std::vector<std::uint8_t>& out) {
   ddsi_serdata_to_ser(&d, 0, out.size(), out.data());
 }
 
-// The sertype of the topic type `desc` (see the file comment), on a probe topic created here and
-// returned in `probe_topic` (which keeps the sertype alive; the caller deletes it). V is the
-// topic's idlc struct.
+// The sertype of the topic type `desc` (see the file comment), learnt from `zero` on a probe
+// topic created here and returned in `probe_topic` (which keeps the sertype alive; the caller
+// deletes it). V is the topic's idlc struct.
 template <class V>
 const ddsi_sertype* probe_sertype(dds_entity_t pp, const dds_topic_descriptor_t& desc,
-                                  const std::string& name, dds_entity_t& probe_topic) {
+                                  const std::string& name, const V& zero,
+                                  dds_entity_t& probe_topic) {
   probe_topic = make_topic(pp, desc, ("blf_sertype_probe_" + name).c_str());
   const QosPtr rq = make_qos(QosProfile{}, false), wq = make_qos(QosProfile{}, true);
   const dds_entity_t r = dds_create_reader(pp, probe_topic, rq.get(), nullptr);
   const dds_entity_t w = r < 0 ? r : dds_create_writer(pp, probe_topic, wq.get(), nullptr);
-  const V zero{};
   // Local delivery is synchronous: the sample is in the reader when dds_write returns.
   dds_return_t rc = w < 0 ? w : dds_write(w, &zero);
   ddsi_serdata* taken = nullptr;
@@ -77,6 +77,22 @@ const ddsi_sertype* probe_sertype(dds_entity_t pp, const dds_topic_descriptor_t&
     throw BusError("cyclonedds: cannot learn the sertype of '" + name +
                    "': the local probe sample did not arrive");
   return d->type;
+}
+
+// Takes serdata one at a time (oldest first within an instance) until one with valid data, which
+// is returned with its `info`; dispose/unregister notifications are dropped. Null when none is
+// left.
+inline SerdataPtr take_valid_serdata(dds_entity_t reader, const std::string& topic,
+                                     dds_sample_info_t& info) {
+  for (;;) {
+    ddsi_serdata* taken = nullptr;
+    info = dds_sample_info_t{};
+    const dds_return_t n = dds_takecdr(reader, &taken, 1, &info, DDS_ANY_STATE);
+    SerdataPtr d(taken);
+    if (n < 0) fail("take failed on", topic.c_str(), n);
+    if (n == 0) return nullptr;
+    if (info.valid_data && d) return d;
+  }
 }
 
 template <class T, class V>
@@ -103,27 +119,20 @@ class CycCdrReader final : public RawCdrReader, ReaderBase {
   int matched_writers() const override { return matched(); }
 
  private:
-  // Takes serdata one at a time (oldest first within an instance) until a valid one is copied
-  // into bytes_ and decoded into sample_ (dispose/unregister notifications are dropped); false
-  // when none is left.
+  // Copies the next valid sample into bytes_ and decodes it into sample_; false when none is
+  // left.
   bool take_valid() {
-    for (;;) {
-      ddsi_serdata* taken = nullptr;
-      dds_sample_info_t info{};
-      const dds_return_t n = dds_takecdr(reader_, &taken, 1, &info, DDS_ANY_STATE);
-      const SerdataPtr d(taken);
-      if (n < 0) fail("take failed on", ctx_.topic.c_str(), n);
-      if (n == 0) return false;
-      if (!info.valid_data || !d) continue;
-      reception_ns_ = realtime_ns();
-      source_ns_ = info.source_timestamp;
-      publication_ = info.publication_handle;
-      serialized(*d, bytes_);
-      sample_ = V{};
-      if (!ddsi_serdata_to_sample(d.get(), &sample_, nullptr, nullptr))
-        throw BusError("cyclonedds: cannot decode a sample taken on '" + ctx_.topic + "'");
-      return true;
-    }
+    dds_sample_info_t info{};
+    const SerdataPtr d = take_valid_serdata(reader_, ctx_.topic, info);
+    if (!d) return false;
+    reception_ns_ = realtime_ns();
+    source_ns_ = info.source_timestamp;
+    publication_ = info.publication_handle;
+    serialized(*d, bytes_);
+    sample_ = V{};
+    if (!ddsi_serdata_to_sample(d.get(), &sample_, nullptr, nullptr))
+      throw BusError("cyclonedds: cannot decode a sample taken on '" + ctx_.topic + "'");
+    return true;
   }
 
   // The GUID of the writer behind a publication handle, asked of Cyclone once per writer (zeros
@@ -154,8 +163,8 @@ class CycCdrWriter final : public RawCdrWriter, WriterBase {
                const EventHandlerPtr& h)
       : WriterBase(pp, cyclone::descriptor(static_cast<const T*>(nullptr)), name, p, h) {
     try {
-      sertype_ = probe_sertype<V>(pp, cyclone::descriptor(static_cast<const T*>(nullptr)), name,
-                                  probe_topic_);
+      sertype_ = probe_sertype(pp, cyclone::descriptor(static_cast<const T*>(nullptr)), name, V{},
+                               probe_topic_);
     } catch (...) {
       dds_delete(probe_topic_);
       throw;

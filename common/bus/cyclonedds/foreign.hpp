@@ -59,9 +59,7 @@ class CycForeignWriter final : public RawCdrWriter, WriterBase {
                    const EventHandlerPtr& h)
       : WriterBase(pp, foreign_descriptor(type), name, p, h) {
     try {
-      probe_topic_ =
-          make_topic(pp, foreign_descriptor(type), ("blf_sertype_probe_" + name).c_str());
-      sertype_ = learn_sertype(pp);
+      sertype_ = probe_sertype(pp, foreign_descriptor(type), name, zero_sample<V>(), probe_topic_);
     } catch (...) {
       dds_delete(probe_topic_);
       throw;
@@ -91,25 +89,6 @@ class CycForeignWriter final : public RawCdrWriter, WriterBase {
   }
 
  private:
-  // As probe_sertype (cdr_endpoints.hpp), on this type's zero sample.
-  const ddsi_sertype* learn_sertype(dds_entity_t pp) {
-    const QosPtr rq = make_qos(QosProfile{}, false), wq = make_qos(QosProfile{}, true);
-    const dds_entity_t r = dds_create_reader(pp, probe_topic_, rq.get(), nullptr);
-    const dds_entity_t w = r < 0 ? r : dds_create_writer(pp, probe_topic_, wq.get(), nullptr);
-    const V zero = zero_sample<V>();
-    dds_return_t rc = w < 0 ? w : dds_write(w, &zero);
-    ddsi_serdata* taken = nullptr;
-    dds_sample_info_t info{};
-    if (rc >= 0) rc = dds_takecdr(r, &taken, 1, &info, DDS_ANY_STATE);
-    const SerdataPtr d(taken);
-    dds_delete(w);
-    dds_delete(r);
-    if (rc < 0) fail("cannot learn the sertype of", ctx_.topic.c_str(), rc);
-    if (rc != 1 || !d || !info.valid_data || d->type == nullptr)
-      throw BusError("cyclonedds: cannot learn the sertype of '" + ctx_.topic + "'");
-    return d->type;
-  }
-
   dds_entity_t probe_topic_ = 0;  // holds sertype_
   const ddsi_sertype* sertype_ = nullptr;
 };
@@ -137,19 +116,13 @@ class CycForeignReader final : public RawCdrReader, ReaderBase {
 
  private:
   bool take_valid() {
-    for (;;) {
-      ddsi_serdata* taken = nullptr;
-      dds_sample_info_t info{};
-      const dds_return_t n = dds_takecdr(reader_, &taken, 1, &info, DDS_ANY_STATE);
-      const SerdataPtr d(taken);
-      if (n < 0) fail("take failed on", ctx_.topic.c_str(), n);
-      if (n == 0) return false;
-      if (!info.valid_data || !d) continue;
-      reception_ns_ = realtime_ns();
-      source_ns_ = info.source_timestamp;
-      serialized(*d, bytes_);
-      return true;
-    }
+    dds_sample_info_t info{};
+    const SerdataPtr d = take_valid_serdata(reader_, ctx_.topic, info);
+    if (!d) return false;
+    reception_ns_ = realtime_ns();
+    source_ns_ = info.source_timestamp;
+    serialized(*d, bytes_);
+    return true;
   }
 
   std::vector<std::uint8_t> bytes_;
