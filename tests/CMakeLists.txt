@@ -13,13 +13,14 @@ add_executable(unit_tests
   unit/scenario/scenario_test.cpp
   unit/scenario/params_test.cpp
   unit/fault/fault_model_test.cpp
+  unit/sim/metrics_test.cpp
   unit/mcap/mcap_test.cpp
   unit/node/topology_test.cpp unit/node/node_links_test.cpp unit/node/inprocess_executor_test.cpp
   unit/node/input_check_test.cpp
   unit/nodes/nodes_test.cpp
   unit/runtime/rate_limit_test.cpp
   unit/services/service_test.cpp unit/services/bridge_scene_test.cpp
-  unit/services/ros2_types_test.cpp
+  unit/services/ros2_types_test.cpp unit/services/outputs_test.cpp
   unit/blf_rec/commands_test.cpp
 )
 target_link_libraries(unit_tests PRIVATE blf_node blf_scenario blf_mcap blf_rec_commands blf_service

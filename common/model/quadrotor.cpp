@@ -38,11 +38,13 @@ Wrench wrench_from_rotor_speeds(const RotorGeometry& g, const Vec4& speed) {
 }
 
 namespace {
-// (2) with J's factorization given: RK4 factors J once per step, not at each of its four stages
-// (the same factors, so the same solution to the last bit).
+// (2) with J's factorization and the disturbance given: RK4 factors J once per step, not at each
+// of its four stages, and evaluates f_d, tau_d once per distinct node time (the same numbers, so
+// the same solution to the last bit).
 QuadState dynamics_with(const QuadrotorParams& q, const Eigen::LDLT<Mat3>& j_ldlt,
                         const QuadState& s, const Wrench& w, const Vec3& fd, const Vec3& taud) {
-  const Mat3 r = rotation_from_euler(s.euler_rad);
+  const EulerTrig trig(s.euler_rad);  // shared by (3a) and (2c)
+  const Mat3 r = rotation_from_euler(trig);
   const Vec3 thrust_body(0.0, 0.0, w.thrust_N);
   const Vec3 gravity(0.0, 0.0, q.gravity_m_s2);
   const Mat3& j = q.inertia_kg_m2;
@@ -52,8 +54,8 @@ QuadState dynamics_with(const QuadrotorParams& q, const Eigen::LDLT<Mat3>& j_ldl
   d.velocity_m_s = (r * thrust_body - q.linear_drag_kg_s * s.velocity_m_s -  // (2b)
                     q.mass_kg * gravity + fd) /
                    q.mass_kg;
-  d.euler_rad = euler_rates_from_body_rates(s.euler_rad, om);  // (2c)
-  d.body_rate_rad_s =                                          // (2d)
+  d.euler_rad = euler_rates_from_body_rates(trig, std::tan(s.euler_rad[1]), om);  // (2c)
+  d.body_rate_rad_s =                                                             // (2d)
       j_ldlt.solve(w.torque_N_m - q.angular_drag_kg_m2_s * om - om.cross(j * om) + taud);
   return d;
 }
@@ -75,13 +77,15 @@ QuadState rk4_with_wrenches(const QuadrotorParams& q, const Disturbance& dist, c
                             const Wrench& w0, const Wrench& wm, const Wrench& w1, double t,
                             double h) {
   const Eigen::LDLT<Mat3> j_ldlt = q.inertia_kg_m2.ldlt();
-  auto f = [&](const QuadState& x, const Wrench& w, double tt) {
-    return dynamics_with(q, j_ldlt, x, w, dist.force_N.value(tt), dist.torque_N_m.value(tt));
-  };
-  const QuadState k1 = f(s, w0, t);
-  const QuadState k2 = f(axpy(s, 0.5 * h, k1), wm, t + 0.5 * h);
-  const QuadState k3 = f(axpy(s, 0.5 * h, k2), wm, t + 0.5 * h);
-  const QuadState k4 = f(axpy(s, h, k3), w1, t + h);
+  const double tm = t + 0.5 * h;
+  const Vec3 fd0 = dist.force_N.value(t), fdm = dist.force_N.value(tm),
+             fd1 = dist.force_N.value(t + h);
+  const Vec3 td0 = dist.torque_N_m.value(t), tdm = dist.torque_N_m.value(tm),
+             td1 = dist.torque_N_m.value(t + h);
+  const QuadState k1 = dynamics_with(q, j_ldlt, s, w0, fd0, td0);
+  const QuadState k2 = dynamics_with(q, j_ldlt, axpy(s, 0.5 * h, k1), wm, fdm, tdm);
+  const QuadState k3 = dynamics_with(q, j_ldlt, axpy(s, 0.5 * h, k2), wm, fdm, tdm);
+  const QuadState k4 = dynamics_with(q, j_ldlt, axpy(s, h, k3), w1, fd1, td1);
   QuadState out = s;
   out = axpy(out, h / 6.0, k1);
   out = axpy(out, h / 3.0, k2);

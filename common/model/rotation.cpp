@@ -6,10 +6,20 @@
 
 namespace blf {
 
+EulerTrig::EulerTrig(const Vec3& e)
+    : cf(std::cos(e[0])),
+      sf(std::sin(e[0])),
+      ct(std::cos(e[1])),
+      st(std::sin(e[1])),
+      cp(std::cos(e[2])),
+      sp(std::sin(e[2])) {}
+
 Mat3 rotation_from_euler(const Vec3& e) {
-  const double cf = std::cos(e[0]), sf = std::sin(e[0]);
-  const double ct = std::cos(e[1]), st = std::sin(e[1]);
-  const double cp = std::cos(e[2]), sp = std::sin(e[2]);
+  return rotation_from_euler(EulerTrig(e));
+}
+
+Mat3 rotation_from_euler(const EulerTrig& g) {
+  const double cf = g.cf, sf = g.sf, ct = g.ct, st = g.st, cp = g.cp, sp = g.sp;
   Mat3 r;
   r << cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,  //
       sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,   //
@@ -27,17 +37,28 @@ Mat3 body_rate_matrix(const Vec3& e) {
   return rq;
 }
 
-Vec3 euler_rates_from_body_rates(const Vec3& e, const Vec3& w) {
-  // Closed-form inverse of (3b); avoids a general 3x3 solve on the 1 kHz path.
-  const double cf = std::cos(e[0]), sf = std::sin(e[0]);
-  const double ct = std::cos(e[1]), tt = std::tan(e[1]);
+namespace {
+// Closed-form inverse of (3b); avoids a general 3x3 solve on the 1 kHz path.
+Vec3 rates_from(double cf, double sf, double ct, double tt, const Vec3& w) {
   const double psi_dot = (sf * w[1] + cf * w[2]) / ct;
   return {w[0] + tt * (sf * w[1] + cf * w[2]), cf * w[1] - sf * w[2], psi_dot};
 }
+}  // namespace
+
+Vec3 euler_rates_from_body_rates(const Vec3& e, const Vec3& w) {
+  return rates_from(std::cos(e[0]), std::sin(e[0]), std::cos(e[1]), std::tan(e[1]), w);
+}
+
+Vec3 euler_rates_from_body_rates(const EulerTrig& g, double tan_theta, const Vec3& w) {
+  return rates_from(g.cf, g.sf, g.ct, tan_theta, w);
+}
+
+double tilt_cosine(const Vec3& e) {
+  return std::clamp(std::cos(e[0]) * std::cos(e[1]), -1.0, 1.0);
+}
 
 double tilt_angle(const Vec3& e) {
-  const double c = std::cos(e[0]) * std::cos(e[1]);
-  return std::acos(std::clamp(c, -1.0, 1.0));
+  return std::acos(tilt_cosine(e));
 }
 
 double wrap_pi(double a) {

@@ -55,7 +55,7 @@ void PlantNode::mission(const node::StepContext& ctx, node::Outbox& out) {
 
 void PlantNode::emit(const node::StepContext& ctx, node::Outbox& out) {
   const auto k = static_cast<long long>(ctx.step);
-  truth_ = plant_->obstacle_truth(ctx.t_s);
+  plant_->obstacle_truth(ctx.t_s, truth_);
   if (k != steps_ && k % div_.perception == 0) {
     msg::ObstacleTruth ot{};
     for (std::size_t i = 0; i < truth_.size(); ++i) {
@@ -114,8 +114,8 @@ bool PlantNode::step(const node::StepContext& ctx, const node::Inbox& in, node::
     failsafe_.set(t, want);
   }
   const QuadState& x = plant_->state();
-  const bool ok =
-      metrics_->observe(t, x, plant_->rotor_speed(), obstacle_truth_for_metrics(*s_, truth_, t));
+  obstacle_truth_for_metrics(*s_, truth_, t, metrics_truth_);
+  const bool ok = metrics_->observe(t, x, plant_->rotor_speed(), metrics_truth_);
   if (on_step_) {
     record_.t_s = t;
     record_.state = &x;

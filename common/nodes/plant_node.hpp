@@ -43,8 +43,9 @@ class PlantNode : public node::Node {
   std::optional<MetricsAccumulator> metrics_;
   LoopDivisors div_{1, 1, 1};
   long long steps_ = 0;
-  std::vector<ObstacleSample> truth_;  // of the step emitted last
-  bool sensing_ = false;               // SensorReadings for the state estimator
+  std::vector<ObstacleSample> truth_;         // of the step emitted last
+  std::vector<ObstacleTruth> metrics_truth_;  // kept: no allocation per step
+  bool sensing_ = false;                      // SensorReadings for the state estimator
   long long fix_divisor_ = 1;
   std::uint64_t truth_seq_ = 0;
   // The actuator watchdog (failsafe.plant): steps since the last delivered RotorCommand.

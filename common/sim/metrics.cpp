@@ -10,6 +10,8 @@
 namespace blf {
 namespace {
 constexpr double kMaxTiltRad = 89.0 * std::numbers::pi / 180.0;
+// Below this tilt cosine (80 deg) the divergence test takes the angle itself.
+const double kSteepTiltCosine = std::cos(80.0 * std::numbers::pi / 180.0);
 // Beyond these the vehicle has flown away; no scenario here comes within a factor of 10.
 constexpr double kMaxSpeedMS = 300.0;
 constexpr double kMaxGoalDistanceM = 1e4;
@@ -43,8 +45,16 @@ bool MetricsAccumulator::observe(double t, const QuadState& s, const Vec4& rotor
     diverge(t, "non-finite state or rotor speed");
     return false;
   }
-  const double tilt = tilt_angle(s.euler_rad);
-  m_.max_tilt_rad = std::max(m_.max_tilt_rad, tilt);
+  // tilt_angle is acos(c), decreasing in c: the acos (a few % of a flight) is taken only where
+  // c sets a new largest tilt or is steep; the numbers are the same.
+  const double c = tilt_cosine(s.euler_rad);
+  const bool steep = c < kSteepTiltCosine;
+  double tilt = 0.0;
+  if (c < min_tilt_cosine_ || steep) {
+    tilt = std::acos(c);
+    m_.max_tilt_rad = std::max(m_.max_tilt_rad, tilt);
+    min_tilt_cosine_ = std::min(min_tilt_cosine_, c);
+  }
   m_.max_rotor_speed_rad_s = std::max(m_.max_rotor_speed_rad_s, rotor.cwiseAbs().maxCoeff());
   if (rotor_limit_ > 0.0 && rotor.cwiseAbs().maxCoeff() >= rotor_limit_ * (1.0 - 1e-9)) {
     ++m_.rotor_saturation_steps;
@@ -81,7 +91,7 @@ bool MetricsAccumulator::observe(double t, const QuadState& s, const Vec4& rotor
     }
   }
   first_ = false;
-  if (tilt > kMaxTiltRad) {
+  if (steep && tilt > kMaxTiltRad) {
     diverge(t, "tilt beyond 89 deg");
     return false;
   }

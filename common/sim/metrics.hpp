@@ -66,6 +66,7 @@ class MetricsAccumulator {
   double goal_tolerance_;
   double rotor_limit_;
   bool first_ = true;
+  double min_tilt_cosine_ = 2.0;  // the smallest tilt_cosine so far (above any, at first)
 };
 
 }  // namespace blf

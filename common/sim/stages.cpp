@@ -44,12 +44,10 @@ SensorSample PlantStage::sense(double t, bool fix) {
   return sensors_.sample(state_, accel, params_.gravity_m_s2, fix);
 }
 
-std::vector<ObstacleSample> PlantStage::obstacle_truth(double t) const {
-  std::vector<ObstacleSample> out;
-  out.reserve(s_.obstacles.size());
-  for (const auto& o : s_.obstacles)
-    out.push_back({obstacle_position(o, t), obstacle_velocity(o, t)});
-  return out;
+void PlantStage::obstacle_truth(double t, std::vector<ObstacleSample>& out) const {
+  out.resize(s_.obstacles.size());
+  for (std::size_t i = 0; i < out.size(); ++i)
+    out[i] = {obstacle_position(s_.obstacles[i], t), obstacle_velocity(s_.obstacles[i], t)};
 }
 
 const char* failsafe_name(FailsafeState s) {

@@ -40,7 +40,8 @@ class PlantStage {
   void apply(const Vec4& rotor_speed_rad_s);
   // RK4 over [t, t + h] with the applied rotor speeds held, or followed by the motors.
   void step(double t, double h);
-  std::vector<ObstacleSample> obstacle_truth(double t) const;
+  // Each obstacle's truth at t, into `out` (resized; no allocation once it has the size).
+  void obstacle_truth(double t, std::vector<ObstacleSample>& out) const;
   // What the sensors read at time t [s] (model/sensors.hpp); with a pose fix if `fix`.
   SensorSample sense(double t, bool fix);
 

@@ -14,14 +14,12 @@ MetricsAccumulator make_metrics(const Scenario& s) {
                             r.actuator == ActuatorModel::kRotors ? r.max_speed_rad_s : 0.0);
 }
 
-std::vector<ObstacleTruth> obstacle_truth_for_metrics(const Scenario& s,
-                                                      const std::vector<ObstacleSample>& truth,
-                                                      double t) {
-  std::vector<ObstacleTruth> out(truth.size());
+void obstacle_truth_for_metrics(const Scenario& s, const std::vector<ObstacleSample>& truth,
+                                double t, std::vector<ObstacleTruth>& out) {
+  out.resize(truth.size());
   for (std::size_t i = 0; i < truth.size(); ++i) {
     out[i] = {truth[i].position_m, safety_radius(s, s.obstacles[i], t).radius_m};
   }
-  return out;
 }
 
 }  // namespace blf

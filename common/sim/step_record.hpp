@@ -22,9 +22,8 @@ struct StepRecord {
 
 // The metrics every run reports, from the truth at each plant step.
 MetricsAccumulator make_metrics(const Scenario& s);
-// Truth for the metrics at time t.
-std::vector<ObstacleTruth> obstacle_truth_for_metrics(const Scenario& s,
-                                                      const std::vector<ObstacleSample>& truth,
-                                                      double t);
+// Truth for the metrics at time t, into `out` (resized).
+void obstacle_truth_for_metrics(const Scenario& s, const std::vector<ObstacleSample>& truth,
+                                double t, std::vector<ObstacleTruth>& out);
 
 }  // namespace blf

@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
       }
     });
     if (tty && last_report != start) std::fputc('\n', stderr);
+    csv.close();  // the rows still queued are written within the flight's time
     const double wall = std::chrono::duration<double>(clock::now() - start).count();
     const blf::RunMetrics& m = sim.metrics();
     nlohmann::json j = metrics_to_json(scenario, m, wall, "inprocess");
@@ -93,7 +94,6 @@ int main(int argc, char** argv) {
       std::printf("safety filter: active %ld of %ld steps, fallback %ld, largest change %.2f N\n",
                   f.active_steps, f.steps, f.fallback_steps, f.max_change_N);
     }
-    csv.close();
     blf::write_file_atomically(out / "metrics.json", j.dump(2) + "\n");
     blf::print_summary(m, wall);
     return m.diverged ? 1 : 0;
