@@ -9,4 +9,4 @@ target_link_libraries(blf_bus_latency PRIVATE blf_bus blf_runtime blf_warnings)
 
 # Offered load for the recorder throughput benchmark (bench/recorder_throughput.py).
 add_executable(blf_rec_load recorder_load.cpp)
-target_link_libraries(blf_rec_load PRIVATE blf_bus blf_runtime blf_warnings)
+target_link_libraries(blf_rec_load PRIVATE blf_bus blf_runtime blf_service blf_warnings)

@@ -4,6 +4,7 @@
 //
 //   recorder --scenario S --topics VehicleState --out DIR --domain 150 &
 //   blf_rec_load --domain 150 --rate-hz 20000 --count 40000 --ready-file DIR/ready/recorder
+//                --scenario S
 //
 // The samples look like a hovering vehicle (smooth motion plus noise in every double), so zstd
 // sees realistic entropy, not zeros; stamp.writer_seq counts from 0, which the recorder checks
@@ -18,7 +19,9 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <stdexcept>
@@ -26,6 +29,7 @@
 
 #include "bus/bus.hpp"
 #include "bus/qos.hpp"
+#include "common/service.hpp"
 #include "runtime/clock.hpp"
 #include "runtime/signals.hpp"
 
@@ -40,6 +44,7 @@ struct Options {
   double rate_hz = 1000.0;
   long count = 2000;
   std::string ready_file;
+  std::uint64_t scenario_digest = 0;  // of the recorder's --scenario: its FINISHED counts only then
   double timeout_s = 30.0;
   bus::TimingMode qos = bus::TimingMode::kLockstep;
 };
@@ -50,6 +55,7 @@ struct Options {
                "usage: blf_rec_load [--vendor fastdds|cyclonedds] [--domain N]\n"
                "       [--rate-hz HZ (1000)] [--count N (2000)] [--ready-file PATH]\n"
                "       [--timeout S (30, whole run)] [--qos lockstep|realtime]\n"
+               "       [--scenario FILE (the recorder's: it ends on this flight's FINISHED)]\n"
                "QoS: that of VehicleState in the given timing mode (the recorder's --mode).\n");
   std::exit(code);
 }
@@ -74,6 +80,12 @@ Options parse(int argc, char** argv) {
         o.count = std::stol(v);
       } else if (a == "--ready-file") {
         o.ready_file = v;
+      } else if (a == "--scenario") {
+        std::ifstream in(v, std::ios::binary);
+        if (!in) usage("cannot read --scenario " + v);
+        const std::string text{std::istreambuf_iterator<char>(in),
+                               std::istreambuf_iterator<char>()};
+        o.scenario_digest = svc::scenario_digest(text, {});
       } else if (a == "--timeout") {
         o.timeout_s = std::stod(v);
       } else if (a == "--qos") {
@@ -159,6 +171,7 @@ int run(const Options& o, bus::Participant& p, int64_t t0) {
   st.timing_mode = o.qos == bus::TimingMode::kLockstep ? 0 : 1;
   st.vendor = static_cast<std::uint8_t>(o.vendor);
   st.wall_time_ns = end;
+  st.scenario_digest = o.scenario_digest;
   status.write(st);
   // Stay (serving retransmissions) until the recorder has drained and left.
   while (out.matched_readers() > 0 && !runtime::stop_requested() &&

@@ -107,7 +107,8 @@ class Bench:
                    "--vendor", vendor, "--mode", self.a.qos, "--compression", compression]
         load_cmd = [str(self.bin / "bench/blf_rec_load"), "--vendor", vendor, "--domain",
                     str(domain), "--rate-hz", str(rate), "--count", str(count), "--qos",
-                    self.a.qos, "--ready-file", str(d / "ready" / "recorder"), "--timeout",
+                    self.a.qos, "--ready-file", str(d / "ready" / "recorder"), "--scenario",
+                    str(self.a.scenario), "--timeout",
                     str(self.a.step_s * 2 + 15)]
         row = {"vendor": vendor, "compression": compression, "qos": self.a.qos,
                "target_hz": rate, "domain": domain, "lossless": False, "passed": False}

@@ -137,7 +137,7 @@ void count(Channel& c, const bus::CdrSample& sample,
 
 int main(int argc, char** argv) {
   std::string file, compression = "zstd", only;
-  int flush_ms = 200;
+  int flush_ms = 200, drain_ms = 5;
   svc::Service s("recorder", argc, argv, [&](CLI::App& app) {
     app.add_option("--file", file, "MCAP file (default: <out>/recording.mcap)");
     app.add_option("--compression", compression, "zstd or none")->capture_default_str();
@@ -146,6 +146,10 @@ int main(int argc, char** argv) {
                    "Close the open chunk and flush it to the file this often [ms]")
         ->capture_default_str()
         ->check(CLI::Range(10, 10000));
+    app.add_option("--drain-ms", drain_ms,
+                   "Take what the readers hold this often [ms]; between, the recorder sleeps")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 100));
   });
   if (!s.ok()) return s.exit_code();
   try {
@@ -256,8 +260,11 @@ int main(int argc, char** argv) {
       }
       return any;
     };
-    // Until the plant finishes (then a short drain) or a stop is asked.
-    std::int64_t finished_at = 0;
+    // Until the plant finishes (then a short drain) or a stop is asked. The readers' histories
+    // (kRecorderDepth per instance) hold the samples between drains: waking every --drain-ms,
+    // not on each sample, keeps the recorder's wake-ups off the flight's cores (docs/recording.md).
+    const std::int64_t drain_ns = std::int64_t{drain_ms} * 1'000'000;
+    std::int64_t finished_at = 0, next_drain = start;
     while (!runtime::stop_requested()) {
       const bool any = drain_all();
       const std::int64_t now = runtime::monotonic_ns();
@@ -271,8 +278,9 @@ int main(int argc, char** argv) {
       if (finished_at == 0 && s.plant_finished()) finished_at = now;
       // After the plant finished: keep draining until 300 ms without a sample.
       if (finished_at != 0 && now - last_sample > 300'000'000) break;
-      if (!any) channels.front().reader->wait(std::chrono::microseconds(200));
       s.heartbeat(0);
+      next_drain = std::max(next_drain + drain_ns, runtime::monotonic_ns());
+      runtime::sleep_until_ns(next_drain);
     }
     drain_all();
     w.close();
