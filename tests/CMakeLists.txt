@@ -18,7 +18,7 @@ add_executable(unit_tests
   unit/node/topology_test.cpp unit/node/node_links_test.cpp unit/node/inprocess_executor_test.cpp
   unit/node/input_check_test.cpp
   unit/nodes/nodes_test.cpp
-  unit/runtime/rate_limit_test.cpp
+  unit/runtime/rate_limit_test.cpp unit/runtime/loop_stats_test.cpp
   unit/services/service_test.cpp unit/services/bridge_scene_test.cpp
   unit/services/ros2_types_test.cpp unit/services/outputs_test.cpp
   unit/blf_rec/commands_test.cpp

@@ -37,6 +37,20 @@ nlohmann::json Samples::histogram_us(const std::vector<std::int64_t>& edges_us) 
   return {{"edges_us", edges_us}, {"counts", counts}};
 }
 
+nlohmann::json Samples::quantiles_ms() const {
+  if (v_.empty()) return {{"percent", nlohmann::json::array()}, {"ms", nlohmann::json::array()}};
+  std::vector<std::int64_t> s = v_;
+  std::sort(s.begin(), s.end());
+  std::vector<double> percent, ms;
+  for (int p = 0; p < 100; ++p) percent.push_back(p);
+  percent.insert(percent.end(), {99.5, 99.9, 99.99, 100.0});
+  for (double p : percent) {
+    const auto i = static_cast<std::size_t>(p / 100.0 * static_cast<double>(s.size() - 1));
+    ms.push_back(static_cast<double>(s[i]) * 1e-6);
+  }
+  return {{"percent", percent}, {"ms", ms}};
+}
+
 ContextSwitches read_context_switches() {
   ContextSwitches c;
   std::ifstream in("/proc/self/status");

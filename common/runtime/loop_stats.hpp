@@ -17,6 +17,9 @@ class Samples {
   // {"edges_us": E, "counts": C}: C[i] samples below E[i] (and at or above E[i-1]), the last
   // entry of C those at or above E.back().
   nlohmann::json histogram_us(const std::vector<std::int64_t>& edges_us) const;
+  // The empirical distribution for plots [ms]: {"percent": P, "ms": Q}, Q[i] the P[i]-th
+  // percentile (0, 1, ..., 99, then 99.5, 99.9, 99.99 and 100), by the rule of summary_ms().
+  nlohmann::json quantiles_ms() const;
 
  private:
   std::vector<std::int64_t> v_;

@@ -89,6 +89,7 @@ class RealTimeExecutor : public Executor {
       if (runtime::monotonic_ns() > next) loop_.missed_deadline();
     }
     extra_["state_to_rotor_command_latency_ms"] = chain.summary_ms();
+    extra_["state_to_rotor_command_latency_quantiles_ms"] = chain.quantiles_ms();
     extra_["steps_on_held_command"] = held_steps;
   }
 

@@ -29,6 +29,8 @@ int main(int argc, char** argv) {
     j["vendor"] = bus::vendor_name(s.vendor());
     if (!s.lockstep()) {
       j["state_to_rotor_command_latency_ms"] = stats["state_to_rotor_command_latency_ms"];
+      j["state_to_rotor_command_latency_quantiles_ms"] =
+          stats["state_to_rotor_command_latency_quantiles_ms"];
       j["steps_on_held_command"] = stats["steps_on_held_command"];
     }
     if (csv) csv->close();
