@@ -28,7 +28,8 @@ target_link_libraries(blf_topology PUBLIC blf_msgs PRIVATE blf_warnings)
 
 # Nodes (common/nodes: the five loops as plain objects on blf::msg) and the in-process executor
 # (docs/architecture.md). No DDS and no clocks: the distributed executors live in services/.
-add_library(blf_node node/inprocess_executor.cpp node/closed_loop.cpp nodes/plant_node.cpp
+add_library(blf_node node/inprocess_executor.cpp node/closed_loop.cpp node/multi_vehicle.cpp
+                     nodes/plant_node.cpp
                      nodes/perception_node.cpp nodes/position_node.cpp nodes/attitude_node.cpp
                      nodes/mixer_node.cpp nodes/state_estimator_node.cpp node/flight.cpp
                      node/input_check.cpp)
@@ -37,7 +38,8 @@ target_link_libraries(blf_node PUBLIC blf_sim blf_topology blf_fault blf_msgs PR
 # Scenario files -> typed configuration (reads files; kept apart from the math).
 add_library(blf_scenario scenario/scenario.cpp scenario/yaml_reader.cpp scenario/faults_reader.cpp
                          scenario/declared_reader.cpp scenario/params.cpp
-                         scenario/params_plant.cpp scenario/params_control.cpp)
+                         scenario/params_plant.cpp scenario/params_control.cpp
+                         scenario/vehicles.cpp)
 target_link_libraries(blf_scenario PUBLIC blf_model blf_control blf_estimation blf_fault
                                    PRIVATE blf_topology yaml-cpp blf_warnings)
 

@@ -39,22 +39,26 @@ RATES = ("plant", "perception", "position", "attitude", "once", "status")
 
 
 def parse_topic(path, lineno, line, nodes):
-    """"// @topic NAME writer=W readers=A,B rate=R" -> dict; every name must be a declared node."""
+    """"// @topic NAME writer=W readers=A,B rate=R [replaces=T] [peers=C,D]" -> dict; every name
+    must be a declared node. peers= names the nodes that read the topic from the other vehicles of
+    a multi-vehicle flight (docs/multi_vehicle.md)."""
     m = re.match(r"//\s*@topic\s+(\w+)((\s+\w+=\S*)*)\s*$", line)
     if not m:
         fail(path, lineno, f"bad @topic line: {line}")
     attrs = dict(a.split("=", 1) for a in m.group(2).split())
     if not {"writer", "readers", "rate"} <= set(attrs) <= {"writer", "readers", "rate",
-                                                           "replaces"}:
-        fail(path, lineno, "@topic needs writer=, readers= and rate= (and may have replaces=)")
+                                                           "replaces", "peers"}:
+        fail(path, lineno,
+             "@topic needs writer=, readers= and rate= (and may have replaces= and peers=)")
     readers = [r for r in attrs["readers"].split(",") if r]
-    for n in [attrs["writer"]] + readers:
+    peers = [r for r in attrs.get("peers", "").split(",") if r]
+    for n in [attrs["writer"]] + readers + peers:
         if n != "*" and n not in nodes:
             fail(path, lineno, f"@topic {m.group(1)}: '{n}' is not a declared @node")
     if attrs["rate"] not in RATES:
         fail(path, lineno, f"@topic {m.group(1)}: rate must be one of {', '.join(RATES)}")
     return {"name": m.group(1), "writer": attrs["writer"], "readers": readers,
-            "rate": attrs["rate"], "replaces": attrs.get("replaces", "")}
+            "rate": attrs["rate"], "replaces": attrs.get("replaces", ""), "peers": peers}
 
 
 def parse(path):
@@ -128,6 +132,7 @@ def topology_hpp(structs, nodes):
            "  const char* readers;  // comma-separated node names (\"*\": every node), tools aside",
            "  Rate rate;",
            "  const char* replaces;  // a topic its readers stop reading while its writer flies",
+           "  const char* peers;  // nodes that read it from the other vehicles (multi-vehicle)",
            "};", "", "inline constexpr NodeRow kNodeRows[] = {"]
     out += [f"    {{\"{n['name']}\", {n['id']}, Role::{role[n['role']]}, \"{n['when']}\"}},"
             for n in nodes]
@@ -136,7 +141,8 @@ def topology_hpp(structs, nodes):
         t = s["topic"]
         if t:
             out.append(f"    {{\"{t['name']}\", \"{t['writer']}\", \"{','.join(t['readers'])}\", "
-                       f"Rate::k{t['rate'].capitalize()}, \"{t['replaces']}\"}},")
+                       f"Rate::k{t['rate'].capitalize()}, \"{t['replaces']}\", "
+                       f"\"{','.join(t['peers'])}\"}},")
     out += ["};", "", "}  // namespace blf::topology"]
     return "\n".join(out) + "\n"
 

@@ -11,12 +11,12 @@ add_executable(unit_tests
   unit/estimation/cv_kalman_test.cpp unit/estimation/force_disturbance_observer_test.cpp
   unit/estimation/state_estimator_test.cpp
   unit/scenario/scenario_test.cpp
-  unit/scenario/params_test.cpp
+  unit/scenario/params_test.cpp unit/scenario/vehicles_test.cpp
   unit/fault/fault_model_test.cpp
   unit/sim/metrics_test.cpp
   unit/mcap/mcap_test.cpp
   unit/node/topology_test.cpp unit/node/node_links_test.cpp unit/node/inprocess_executor_test.cpp
-  unit/node/input_check_test.cpp
+  unit/node/input_check_test.cpp unit/node/multi_vehicle_test.cpp
   unit/nodes/nodes_test.cpp
   unit/runtime/rate_limit_test.cpp unit/runtime/loop_stats_test.cpp
   unit/services/service_test.cpp unit/services/bridge_scene_test.cpp
@@ -55,7 +55,8 @@ target_compile_definitions(scenario_tests PRIVATE
 gtest_discover_tests(scenario_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS scenario)
 target_sources(scenario_tests PRIVATE scenario/modes_test.cpp scenario/faults_test.cpp
                                       scenario/real_vehicle_test.cpp
-                                      scenario/safety_filter_test.cpp)
+                                      scenario/safety_filter_test.cpp
+                                      scenario/multi_vehicle_test.cpp)
 
 # Integration tests: the executables, run as a user runs them.
 add_executable(integration_tests integration/inprocess_runner_test.cpp
@@ -198,6 +199,12 @@ add_test(NAME docs.scenario_schema_params
 set_tests_properties(docs.scenario_schema_params PROPERTIES LABELS deploy)
 
 # deploy/compose.py: the compose file comes from the manifest, and docker-compose accepts it.
+# A multi-vehicle scenario flies in-process only: a service refuses it, naming why (exit 2).
+add_test(NAME deploy.services_refuse_vehicles
+         COMMAND $<TARGET_FILE:plant_sim> --scenario ${PROJECT_SOURCE_DIR}/deploy/scenarios/circle_swap_8.yaml
+                 --validate)
+set_tests_properties(deploy.services_refuse_vehicles PROPERTIES LABELS deploy
+  PASS_REGULAR_EXPRESSION "vehicles: a multi-vehicle flight flies in one process for now")
 add_test(NAME deploy.compose
          COMMAND ${Python3_EXECUTABLE} -m unittest -v test_compose
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/integration)

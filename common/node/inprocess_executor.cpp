@@ -15,6 +15,14 @@ void check_against_topology(const NodeSpec& spec, const Topology& t) {
     throw std::invalid_argument(where + "the manifest and the node disagree on which is the clock");
   }
   for (const InputSpec& in : spec.inputs) {
+    if (in.other_vehicles) {
+      if (!t.reads_from_peers(spec.name, bus::topic_name(in.topic))) {
+        throw std::invalid_argument(where + "reads " + bus::topic_name(in.topic) +
+                                    " from the other vehicles, which the manifest does not list "
+                                    "(peers=)");
+      }
+      continue;
+    }
     if (!t.reads(spec.name, bus::topic_name(in.topic))) {
       throw std::invalid_argument(where + "reads " + bus::topic_name(in.topic) +
                                   ", which the manifest does not list it as reading");
@@ -29,8 +37,28 @@ void check_against_topology(const NodeSpec& spec, const Topology& t) {
 }
 
 InProcessExecutor::InProcessExecutor(const Scenario& s, std::vector<Node*> nodes,
-                                     const Topology& topology)
-    : s_(s) {
+                                     const Topology& topology) {
+  add_group(s, std::move(nodes), topology);
+}
+
+InProcessExecutor::InProcessExecutor(std::vector<Vehicle> vehicles, const Topology& topology) {
+  if (vehicles.empty()) throw std::invalid_argument("no vehicle");
+  groups_.reserve(vehicles.size());
+  for (Vehicle& v : vehicles) {
+    const Scenario& first = *vehicles.front().scenario;
+    if (v.scenario->duration_s != first.duration_s ||
+        v.scenario->rates.plant_hz != first.rates.plant_hz) {
+      throw std::invalid_argument("the vehicles' scenarios disagree on duration or plant rate");
+    }
+    add_group(*v.scenario, std::move(v.nodes), topology);
+  }
+}
+
+void InProcessExecutor::add_group(const Scenario& s, std::vector<Node*> nodes,
+                                  const Topology& topology) {
+  Group& g = groups_.emplace_back();
+  g.s = &s;
+  g.vehicle_id = s.vehicle_id;
   for (Node* n : nodes) n->configure(s);
   // Manifest order: the order a lockstep step runs its consumers in.
   auto rank = [&](Node* n) {
@@ -42,71 +70,100 @@ InProcessExecutor::InProcessExecutor(const Scenario& s, std::vector<Node*> nodes
   std::stable_sort(nodes.begin(), nodes.end(), [&](Node* a, Node* b) { return rank(a) < rank(b); });
   for (Node* n : nodes) {
     check_against_topology(n->spec(), topology);
-    nodes_.push_back(std::make_unique<NodeLinks>(*n, s));
+    g.nodes.push_back(std::make_unique<NodeLinks>(*n, s));
     if (n->spec().trigger == Trigger::kClock) {
-      if (clock_ != nullptr) throw std::invalid_argument("more than one clock node");
-      clock_ = nodes_.back().get();
+      if (g.clock != nullptr) throw std::invalid_argument("more than one clock node");
+      g.clock = g.nodes.back().get();
     }
     for (const InputSpec& in : n->spec().inputs) {
-      auto& readers = in.mission ? mission_readers_ : readers_;
-      readers[static_cast<std::size_t>(in.topic)].push_back(nodes_.back().get());
+      auto& readers = in.mission          ? g.mission_readers
+                      : in.other_vehicles ? g.peer_readers
+                                          : g.readers;
+      readers[static_cast<std::size_t>(in.topic)].push_back(g.nodes.back().get());
     }
   }
-  if (clock_ == nullptr) throw std::invalid_argument("no clock node");
+  if (g.clock == nullptr) throw std::invalid_argument("no clock node");
 }
 
-void InProcessExecutor::route(const Outbox& out, std::int64_t sent_ns, bool mission,
-                              std::uint64_t step) {
+void InProcessExecutor::route(std::size_t from, const Outbox& out, std::int64_t sent_ns,
+                              bool mission, std::uint64_t step) {
+  auto give = [&](NodeLinks* n, const auto& m) {
+    if (n->accept(m, static_cast<long long>(step)) != Rejection::kNone) return;  // counted
+    if (mission) {
+      n->give_mission(m);
+    } else if constexpr (requires { m.stamp.sim_step; }) {
+      n->push(m, sent_ns, true);
+    }
+  };
   out.for_each([&](const auto& m) {
     using T = std::decay_t<decltype(m)>;
     const auto topic = static_cast<std::size_t>(bus::TopicOf<T>::id);
-    for (NodeLinks* n : (mission ? mission_readers_ : readers_)[topic]) {
-      if (n->accept(m, static_cast<long long>(step)) != Rejection::kNone) continue;  // counted
-      if (mission) {
-        n->give_mission(m);
-      } else if constexpr (requires { m.stamp.sim_step; }) {
-        n->push(m, sent_ns, true);
-      }
+    const Group& g = groups_[from];
+    for (NodeLinks* n : (mission ? g.mission_readers : g.readers)[topic]) give(n, m);
+    if (mission) return;
+    for (std::size_t other = 0; other < groups_.size(); ++other) {
+      if (other == from) continue;
+      for (NodeLinks* n : groups_[other].peer_readers[topic]) give(n, m);
     }
   });
 }
 
 void InProcessExecutor::run() {
-  const double plant_hz = s_.rates.plant_hz;
-  const auto steps = static_cast<std::uint64_t>(std::llround(s_.duration_s * plant_hz));
-  const StepContext start{0, 0.0, false, 0, 0};
-  for (auto& n : nodes_) {
-    n->node().mission(start, n->outbox());
-    route(n->outbox(), 0, true, 0);
-    n->outbox().clear();
+  const Scenario& s = *groups_.front().s;
+  const double plant_hz = s.rates.plant_hz;
+  const auto steps = static_cast<std::uint64_t>(std::llround(s.duration_s * plant_hz));
+  for (std::size_t v = 0; v < groups_.size(); ++v) {
+    const StepContext start{0, 0.0, false, 0, groups_[v].vehicle_id};
+    for (auto& n : groups_[v].nodes) {
+      n->node().mission(start, n->outbox());
+      route(v, n->outbox(), 0, true, 0);
+      n->outbox().clear();
+    }
   }
   for (std::uint64_t k = 0; k <= steps; ++k) {
     const double t = plant_step_time(k, plant_hz);
     const std::int64_t ns = fault::to_ns(t);
-    const StepContext ctx{k, t, false, ns, 0};
-    clock_->node().emit(ctx, clock_->outbox());
-    if (k < steps) route(clock_->outbox(), ns, false, k);  // at the last step no consumer runs
-    clock_->outbox().clear();
+    for (std::size_t v = 0; v < groups_.size(); ++v) {
+      NodeLinks* clock = groups_[v].clock;
+      clock->node().emit({k, t, false, ns, groups_[v].vehicle_id}, clock->outbox());
+      if (k < steps) route(v, clock->outbox(), ns, false, k);  // at the last step no one runs
+      clock->outbox().clear();
+    }
     if (k < steps) {
-      for (auto& n : nodes_) {
-        if (n.get() == clock_ || k % static_cast<std::uint64_t>(n->spec().divisor) != 0) continue;
-        n->run(ctx, ns);
-        route(n->outbox(), ns, false, k);
-        n->outbox().clear();
+      for (std::size_t v = 0; v < groups_.size(); ++v) {
+        const StepContext ctx{k, t, false, ns, groups_[v].vehicle_id};
+        for (auto& n : groups_[v].nodes) {
+          if (n.get() == groups_[v].clock || k % static_cast<std::uint64_t>(n->spec().divisor) != 0)
+            continue;
+          n->run(ctx, ns);
+          route(v, n->outbox(), ns, false, k);
+          n->outbox().clear();
+        }
       }
     }
-    if (!clock_->run(ctx, ns)) break;
-    route(clock_->outbox(), ns, false, k);
-    clock_->outbox().clear();
+    bool more = true;
+    for (std::size_t v = 0; v < groups_.size(); ++v) {
+      NodeLinks* clock = groups_[v].clock;
+      more = clock->run({k, t, false, ns, groups_[v].vehicle_id}, ns) && more;
+      route(v, clock->outbox(), ns, false, k);
+      clock->outbox().clear();
+    }
+    if (!more) break;
   }
 }
 
 std::vector<LinkReport> InProcessExecutor::fault_report() const {
   std::vector<LinkReport> out;
-  for (const auto& n : nodes_) {
-    for (const auto& l : n->links()) {
-      if (l->channel() != nullptr) {
-        out.push_back({bus::topic_name(l->spec().topic), n->spec().name, l->channel()->counters()});
+  for (const Group& g : groups_) {
+    // A multi-vehicle flight names the reader's vehicle: "vehicle 2 perception".
+    const std::string prefix =
+        groups_.size() > 1 ? "vehicle " + std::to_string(g.vehicle_id) + " " : "";
+    for (const auto& n : g.nodes) {
+      for (const auto& l : n->links()) {
+        if (l->channel() != nullptr) {
+          out.push_back({bus::topic_name(l->spec().topic), prefix + n->spec().name,
+                         l->channel()->counters()});
+        }
       }
     }
   }
@@ -115,7 +172,9 @@ std::vector<LinkReport> InProcessExecutor::fault_report() const {
 
 RejectionCounts InProcessExecutor::rejected() const {
   RejectionCounts all;
-  for (const auto& n : nodes_) all.merge(n->rejected());
+  for (const Group& g : groups_) {
+    for (const auto& n : g.nodes) all.merge(n->rejected());
+  }
   return all;
 }
 

@@ -2,7 +2,10 @@
 // The in-process executor: every node of a flight in one process, in lockstep, in manifest order
 // at each plant step (the clock emits, the consumers run, the clock steps). Each output goes into
 // the links of its consumers, through the same faults a distributed run injects, so the two runs
-// agree bit for bit (docs/architecture.md).
+// agree bit for bit (docs/architecture.md). A multi-vehicle flight (docs/multi_vehicle.md) is
+// one group of nodes per vehicle, each with its own clock, in lockstep: at step k every clock
+// emits first, then every vehicle's consumers run, then every clock steps; a topic with peers=
+// also goes to those nodes of the other vehicles.
 #include <array>
 #include <memory>
 #include <string>
@@ -26,7 +29,13 @@ class InProcessExecutor {
   // does not let it write), if there is not exactly one clock, or a node is not in the manifest.
   InProcessExecutor(const Scenario& s, std::vector<Node*> nodes,
                     const Topology& topology = Topology::standard());
-  // Runs until the clock is done (the scenario's duration, or divergence).
+  struct Vehicle {
+    const Scenario* scenario;  // vehicle_scenario() of the flight: its vehicle_id, its obstacles
+    std::vector<Node*> nodes;
+  };
+  // One group per vehicle; the scenarios must agree on duration and rates.
+  InProcessExecutor(std::vector<Vehicle> vehicles, const Topology& topology = Topology::standard());
+  // Runs until a clock is done (the scenario's duration, or a divergence).
   void run();
   // Injected faults per faulty link.
   std::vector<LinkReport> fault_report() const;
@@ -34,13 +43,20 @@ class InProcessExecutor {
   RejectionCounts rejected() const;
 
  private:
-  void route(const Outbox& out, std::int64_t sent_ns, bool mission, std::uint64_t step);
+  using Readers = std::array<std::vector<NodeLinks*>, bus::kTopicCount>;
+  struct Group {
+    const Scenario* s;
+    std::uint32_t vehicle_id;
+    std::vector<std::unique_ptr<NodeLinks>> nodes;  // manifest order
+    NodeLinks* clock = nullptr;
+    // Per topic, the nodes that read it as a stream, as a mission, and from the other vehicles.
+    Readers readers, mission_readers, peer_readers;
+  };
+  void add_group(const Scenario& s, std::vector<Node*> nodes, const Topology& topology);
+  void route(std::size_t from, const Outbox& out, std::int64_t sent_ns, bool mission,
+             std::uint64_t step);
 
-  const Scenario& s_;
-  std::vector<std::unique_ptr<NodeLinks>> nodes_;  // manifest order
-  NodeLinks* clock_ = nullptr;
-  // Per topic, the nodes that read it as a stream and as a mission.
-  std::array<std::vector<NodeLinks*>, bus::kTopicCount> readers_, mission_readers_;
+  std::vector<Group> groups_;
 };
 
 // Checks `spec` against the manifest; throws std::invalid_argument naming the disagreement.

@@ -26,6 +26,9 @@ struct InputSpec {
   // Durable state (NavigationGoal): one sample taken before the node reports ready, handed to
   // its first step, never through faults.
   bool mission = false;
+  // From the other vehicles of a multi-vehicle flight (the manifest's peers=), keyed by
+  // vehicle_id: one instance per other vehicle, every one of them due (docs/multi_vehicle.md).
+  bool other_vehicles = false;
 };
 
 enum class Trigger {

@@ -85,13 +85,24 @@ inline std::map<std::uint32_t, std::uint32_t> obstacle_index(const Scenario& s) 
   return m;
 }
 
+// The vehicle_id -> scenario index map of the other vehicles, as obstacles.
+inline std::map<std::uint32_t, std::uint32_t> other_vehicle_index(const Scenario& s) {
+  std::map<std::uint32_t, std::uint32_t> m;
+  for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
+    if (s.obstacles[i].vehicle_id) m[*s.obstacles[i].vehicle_id] = static_cast<std::uint32_t>(i);
+  }
+  return m;
+}
+
 // One node with its input links, inbox and outbox.
 class NodeLinks {
  public:
   NodeLinks(Node& node, const Scenario& s)
       : node_(node),
         plant_hz_(s.rates.plant_hz),
+        vehicle_id_(s.vehicle_id),
         index_(obstacle_index(s)),
+        vehicle_index_(other_vehicle_index(s)),
         limits_(input_limits(s)) {
     for (const InputSpec& in : node.spec().inputs) {
       if (in.mission) continue;
@@ -100,8 +111,9 @@ class NodeLinks {
         if constexpr (requires(const T& m) { m.stamp.sim_step; }) {
           slot(in.topic) = links_.size();
           links_.push_back(std::make_unique<TypedInputLink<T>>(in, s, node.spec().name));
-          last_step_.emplace_back(
-              in.per_obstacle ? std::max<std::size_t>(s.obstacles.size(), 1) : 1, -1);
+          const bool keyed = in.per_obstacle || in.other_vehicles;
+          last_step_.emplace_back(keyed ? std::max<std::size_t>(s.obstacles.size(), 1) : 1, -1);
+          if (in.other_vehicles) peers_[static_cast<std::size_t>(in.topic)] = true;
         } else {
           throw std::invalid_argument(node.spec().name + ": input " + bus::topic_name(in.topic) +
                                       " has no stamp");
@@ -112,12 +124,23 @@ class NodeLinks {
 
   Node& node() { return node_; }
   const NodeSpec& spec() const { return node_.spec(); }
-  // The scenario index of a keyed sample, or -1 for an obstacle the scenario does not have.
+  // The scenario index of a keyed sample, or -1 for an obstacle the scenario does not have. A
+  // vehicle topic read from the other vehicles: the index of that vehicle as an obstacle (-1 for
+  // this vehicle's own or an unknown one); else 0 for this vehicle's own, -1 for another's.
   template <class T>
   long instance(const T& m) const {
     if constexpr (requires { m.obstacle_id; }) {
+      if constexpr (requires { m.vehicle_id; }) {  // a track: of this vehicle's perception
+        if (m.vehicle_id != vehicle_id_) return -1;
+      }
       const auto it = index_.find(m.obstacle_id);
       return it == index_.end() ? -1 : static_cast<long>(it->second);
+    } else if constexpr (requires { m.vehicle_id; }) {
+      if (peers_[static_cast<std::size_t>(bus::TopicOf<T>::id)]) {
+        const auto it = vehicle_index_.find(m.vehicle_id);
+        return it == vehicle_index_.end() ? -1 : static_cast<long>(it->second);
+      }
+      return m.vehicle_id == vehicle_id_ ? 0 : -1;
     } else {
       return 0;
     }
@@ -198,7 +221,9 @@ class NodeLinks {
 
   Node& node_;
   double plant_hz_;
-  std::map<std::uint32_t, std::uint32_t> index_;
+  std::uint32_t vehicle_id_;  // of this node's vehicle
+  std::map<std::uint32_t, std::uint32_t> index_, vehicle_index_;
+  std::array<bool, bus::kTopicCount> peers_{};  // topics read from the other vehicles
   InputLimits limits_;
   std::vector<std::unique_ptr<InputLink>> links_;
   std::vector<std::vector<long long>> last_step_;  // per link, per instance; -1: none yet

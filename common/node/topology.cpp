@@ -22,7 +22,8 @@ Topology make_standard() {
   Topology t;
   for (const auto& n : topology::kNodeRows) t.add_node({n.name, n.id, n.role, n.when});
   for (const auto& r : topology::kTopicRows)
-    t.add_topic({r.topic, r.writer, split_names(r.readers), r.rate, r.replaces});
+    t.add_topic(
+        {r.topic, r.writer, split_names(r.readers), r.rate, r.replaces, split_names(r.peers)});
   return t;
 }
 
@@ -106,6 +107,11 @@ bool Topology::reads(std::string_view n, std::string_view topic_name) const {
   if (t == nullptr) return false;
   return std::any_of(t->readers.begin(), t->readers.end(),
                      [&](const std::string& r) { return r == n || r == "*"; });
+}
+
+bool Topology::reads_from_peers(std::string_view n, std::string_view topic_name) const {
+  const TopicDecl* t = topic(topic_name);
+  return t != nullptr && std::find(t->peers.begin(), t->peers.end(), n) != t->peers.end();
 }
 
 std::vector<std::string> Topology::inputs_of(std::string_view n) const {

@@ -26,6 +26,8 @@ struct TopicDecl {
   std::vector<std::string> readers;  // tools aside; "*": every node
   topology::Rate rate = topology::Rate::kPlant;
   std::string replaces = {};  // a topic its readers stop reading while its writer flies
+  // Nodes that read it from the other vehicles of a multi-vehicle flight (docs/multi_vehicle.md).
+  std::vector<std::string> peers = {};
 };
 
 // One consumer of one topic: a link that can carry faults (docs/faults.md).
@@ -57,6 +59,8 @@ class Topology {
   std::vector<std::string> flight_nodes() const;
   bool writes(std::string_view node, std::string_view topic) const;
   bool reads(std::string_view node, std::string_view topic) const;
+  // Whether `node` reads `topic` from the other vehicles (peers=).
+  bool reads_from_peers(std::string_view node, std::string_view topic) const;
   // Topics `node` reads (tools aside: they read every topic), in manifest order.
   std::vector<std::string> inputs_of(std::string_view node) const;
   std::vector<std::string> outputs_of(std::string_view node) const;

@@ -1,5 +1,7 @@
 #include "nodes/perception_node.hpp"
 
+#include <algorithm>
+
 #include "node/msg_convert.hpp"
 
 namespace blf::nodes {
@@ -16,8 +18,16 @@ void PerceptionNode::configure(const Scenario& s) {
            {},
            {bus::TopicId::kObstacleTrack},
            {"perception", "chance_constraint", "obstacles"}};
-  if (!s.obstacles.empty()) {
+  // Shared obstacles from the plant's truth; the other vehicles (docs/multi_vehicle.md) from
+  // their VehicleState, through the same noise model and filters.
+  const auto vehicles = static_cast<std::size_t>(
+      std::count_if(s.obstacles.begin(), s.obstacles.end(),
+                    [](const ObstacleConfig& o) { return o.vehicle_id.has_value(); }));
+  if (s.obstacles.size() > vehicles) {
     spec_.inputs.push_back({bus::TopicId::kObstacleTruth, div.perception, true, false});
+  }
+  if (vehicles > 0) {
+    spec_.inputs.push_back({bus::TopicId::kVehicleState, div.perception, false, false, true});
   }
   for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
     index_[static_cast<std::uint32_t>(s.obstacles[i].id)] = i;
@@ -28,6 +38,11 @@ void PerceptionNode::configure(const Scenario& s) {
 bool PerceptionNode::step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox& out) {
   for (const msg::ObstacleTruth& m : in.get<msg::ObstacleTruth>()) {
     const std::size_t i = index_.at(m.obstacle_id);
+    stage_->measure(i, m.stamp.sim_time_s, {node::vec3(m.position_m), node::vec3(m.velocity_m_s)});
+    measured_wall_ns_[i] = m.stamp.state_wall_time_ns;
+  }
+  for (const msg::VehicleState& m : in.get<msg::VehicleState>()) {  // the links keep the others'
+    const std::size_t i = index_.at(kVehicleObstacleIdBase + m.vehicle_id);
     stage_->measure(i, m.stamp.sim_time_s, {node::vec3(m.position_m), node::vec3(m.velocity_m_s)});
     measured_wall_ns_[i] = m.stamp.state_wall_time_ns;
   }

@@ -2,7 +2,8 @@
 // perception as a node: noisy position measurements of each obstacle, one constant-velocity
 // Kalman filter per track, every track published at each perception step with mean and
 // covariance (and the vehicle's own position covariance, for Prop. 1). A track without a new
-// measurement goes out again with its old stamp.
+// measurement goes out again with its old stamp. In a multi-vehicle flight the other vehicles are
+// tracked the same way, from their VehicleState (docs/multi_vehicle.md).
 #include <optional>
 #include <vector>
 

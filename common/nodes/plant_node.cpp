@@ -32,6 +32,16 @@ void PlantNode::configure(const Scenario& s) {
   last_command_step_ = -1;
   max_gap_steps_ = 0;
   failsafe_ = {};
+  peer_obstacles_.clear();
+  peer_truth_.assign(s.obstacles.size(), {Vec3::Zero(), Vec3::Zero()});
+  for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
+    if (!s.obstacles[i].vehicle_id) continue;
+    peer_obstacles_.push_back(i);
+    peer_truth_[i].position_m = s.obstacles[i].initial_position_m;
+  }
+  if (!peer_obstacles_.empty()) {  // every step: the metrics are taken at every plant step
+    spec_.inputs.push_back({bus::TopicId::kVehicleState, 1, false, false, true});
+  }
   sensing_ = s.estimator.enabled;
   if (sensing_) {
     spec_.outputs.push_back(bus::TopicId::kSensorReadings);
@@ -56,9 +66,11 @@ void PlantNode::mission(const node::StepContext& ctx, node::Outbox& out) {
 void PlantNode::emit(const node::StepContext& ctx, node::Outbox& out) {
   const auto k = static_cast<long long>(ctx.step);
   plant_->obstacle_truth(ctx.t_s, truth_);
+  for (std::size_t i : peer_obstacles_) truth_[i] = peer_truth_[i];
   if (k != steps_ && k % div_.perception == 0) {
     msg::ObstacleTruth ot{};
     for (std::size_t i = 0; i < truth_.size(); ++i) {
+      if (s_->obstacles[i].vehicle_id) continue;  // another vehicle: its own VehicleState
       ot.obstacle_id = static_cast<std::uint32_t>(s_->obstacles[i].id);
       ot.stamp = {ctx.step, ctx.t_s, ctx.wall_ns, truth_seq_++};
       ot.position_m = node::arr3(truth_[i].position_m);
@@ -112,6 +124,15 @@ bool PlantNode::step(const node::StepContext& ctx, const node::Inbox& in, node::
       want = FailsafeState::kCommandHold;
     }
     failsafe_.set(t, want);
+  }
+  for (const msg::VehicleState& m : in.get<msg::VehicleState>()) {  // the others' at step k
+    const auto i = static_cast<std::size_t>(
+        std::find_if(s_->obstacles.begin(), s_->obstacles.end(),
+                     [&](const ObstacleConfig& o) { return o.vehicle_id == m.vehicle_id; }) -
+        s_->obstacles.begin());
+    if (i == s_->obstacles.size()) continue;
+    peer_truth_[i] = {node::vec3(m.position_m), node::vec3(m.velocity_m_s)};
+    truth_[i] = peer_truth_[i];
   }
   const QuadState& x = plant_->state();
   obstacle_truth_for_metrics(*s_, truth_, t, metrics_truth_);

@@ -2,7 +2,9 @@
 // plant_sim as the clock node: the quadrotor (1)-(3) and the obstacles. At each plant step k it
 // emits VehicleState(k) and, at perception steps, ObstacleTruth(k); step(k) applies the
 // RotorCommand delivered for step k, observes the truth (metrics at every plant step), and
-// integrates to k + 1. The mission (NavigationGoal) goes out once, before the run.
+// integrates to k + 1. The mission (NavigationGoal) goes out once, before the run. In a
+// multi-vehicle flight (docs/multi_vehicle.md) the other vehicles' VehicleState of step k is
+// their truth for the metrics; their ObstacleTruth is theirs to publish, not this plant's.
 #include <functional>
 #include <optional>
 #include <vector>
@@ -44,6 +46,8 @@ class PlantNode : public node::Node {
   LoopDivisors div_{1, 1, 1};
   long long steps_ = 0;
   std::vector<ObstacleSample> truth_;         // of the step emitted last
+  std::vector<std::size_t> peer_obstacles_;   // the scenario indices of the other vehicles
+  std::vector<ObstacleSample> peer_truth_;    // per obstacle: the newest of the other vehicles
   std::vector<ObstacleTruth> metrics_truth_;  // kept: no allocation per step
   bool sensing_ = false;                      // SensorReadings for the state estimator
   long long fix_divisor_ = 1;

@@ -110,6 +110,7 @@ const std::vector<SectionRows>& registry() {
         entry(goal_params()),
         entry(obstacle_params()),
         entry(radius_variation_params()),
+        entry(vehicle_entry_params()),
         entry(blf_gain_params()),
         entry(position_option_params()),
         entry(obstacle_default_params()),

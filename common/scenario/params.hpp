@@ -72,6 +72,8 @@ const ParamSet<QuadState>& initial_state_params();
 const ParamSet<Disturbance>& disturbance_params();
 const ParamSet<GoalConfig>& goal_params();
 const ParamSet<ObstacleConfig>& obstacle_params();
+// One entry of vehicles: (its initial_state and goal are the sections of those names).
+const ParamSet<VehicleEntry>& vehicle_entry_params();
 const ParamSet<SafetyBound>& radius_variation_params();
 // position_control: the gains of (12)-(14), then its keys stored outside BlfGains.
 const ParamSet<BlfGains>& blf_gain_params();

@@ -207,6 +207,21 @@ const ParamSet<ObstacleConfig>& obstacle_default_params() {
   return set;
 }
 
+const ParamSet<VehicleEntry>& vehicle_entry_params() {
+  using C = VehicleEntry;
+  static const ParamSet<C> set{
+      "vehicles[]",
+      "VehicleEntry",
+      {
+          {"id", &C::id, "", interval(0, true, 65535, true), "",
+           "unique; the vehicle_id of its topics", kRequired},
+          {"radius_m", &C::radius_m, "m", gt(0), "r_i",
+           "its size: vehicles i and j keep d_ij >= r_i + r_j; the others see it as an obstacle "
+           "of this radius"},
+      }};
+  return set;
+}
+
 const ParamSet<ObstacleConfig>& obstacle_params() {
   using C = ObstacleConfig;
   static const ParamSet<C> set = [] {

@@ -85,6 +85,36 @@ ObstacleConfig read_obstacle(const Value& v, const ObstacleConfig& defaults) {
   return o;
 }
 
+// vehicles: each entry's id, radius, initial_state and goal (docs/multi_vehicle.md).
+std::vector<VehicleEntry> read_vehicles(const Value& v) {
+  const std::vector<Value> items = v.list();
+  if (items.size() < 2 || items.size() > kMaxVehicles) {
+    v.fail(std::to_string(items.size()) + " vehicles; a multi-vehicle flight has 2 to " +
+           std::to_string(kMaxVehicles) + " (one vehicle: leave vehicles out)");
+  }
+  std::vector<VehicleEntry> out;
+  std::map<int, std::string> ids;
+  for (const Value& item : items) {
+    VehicleEntry e;
+    const Map m = read_declared(item, vehicle_entry_params(), e, {"initial_state", "goal"});
+    read_declared(m.at("initial_state"), initial_state_params(), e.initial_state);
+    read_declared(m.at("goal"), goal_params(), e.goal);
+    if (e.goal.waypoints_m.size() > kMaxWaypoints) {
+      throw ScenarioError(item.origin(), item.path() + ".goal.waypoints_m",
+                          std::to_string(e.goal.waypoints_m.size()) + " waypoints; at most " +
+                              std::to_string(kMaxWaypoints) + " (NavigationGoal.waypoints_m)");
+    }
+    const auto [it, inserted] = ids.emplace(e.id, item.path());
+    if (!inserted) {
+      throw ScenarioError(
+          item.origin(), item.path() + ".id",
+          "duplicate id " + std::to_string(it->first) + " (already used by " + it->second + ")");
+    }
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
 void read_attitude_control(const Value& v, Scenario& s) {
   const Map m = open_declared(v, {"cascaded"}, amfc_params(), attitude_option_params());
   read_keys(m, amfc_params(), s.amfc);
@@ -158,21 +188,35 @@ void warn_latency_past_timeouts(Scenario& s) {
 
 Scenario build(const YAML::Node& doc, const std::string& origin) {
   Scenario s;
-  const Map root =
-      open_declared(Value(doc, "", origin),
-                    {"rates", "vehicle", "initial_state", "disturbance", "goal", "obstacles",
-                     "position_control", "attitude_control", "fixes", "chance_constraint",
-                     "perception", "sensors", "estimator", "faults", "failsafe", "output"},
-                    top_level_params());
+  const Map root = open_declared(
+      Value(doc, "", origin),
+      {"rates", "vehicle", "initial_state", "disturbance", "goal", "obstacles", "vehicles",
+       "position_control", "attitude_control", "fixes", "chance_constraint", "perception",
+       "sensors", "estimator", "faults", "failsafe", "output"},
+      top_level_params());
   read_keys(root, top_level_params(), s);
   if (auto r = root.find("rates")) s.rates = read_rates(*r);
   s.vehicle = read_vehicle(root.at("vehicle"));
-  read_declared(root.at("initial_state"), initial_state_params(), s.initial_state);
+  // With vehicles:, each has its own start and goal; the top-level ones, if given, are unused.
+  if (auto vs = root.find("vehicles")) s.vehicles = read_vehicles(*vs);
+  if (s.vehicles.empty() || root.has("initial_state")) {
+    read_declared(root.at("initial_state"), initial_state_params(), s.initial_state);
+  } else {
+    s.initial_state = s.vehicles.front().initial_state;
+  }
   if (auto d = root.find("disturbance")) read_declared(*d, disturbance_params(), s.disturbance);
-  read_declared(root.at("goal"), goal_params(), s.goal);
+  if (s.vehicles.empty() || root.has("goal")) {
+    read_declared(root.at("goal"), goal_params(), s.goal);
+  } else {
+    s.goal = s.vehicles.front().goal;
+  }
+  if (!s.vehicles.empty() && (root.has("initial_state") || root.has("goal"))) {
+    s.warnings.push_back("initial_state, goal: unused with vehicles: (each vehicle has its own)");
+  }
 
   ObstacleConfig defaults;
   if (auto pc = root.find("position_control")) read_position_control(*pc, s, defaults);
+  s.obstacle_defaults = defaults;
   if (s.vehicle.rotors.max_speed_rad_s > 0.0 &&
       s.vehicle.rotors.min_speed_rad_s >= s.vehicle.rotors.max_speed_rad_s) {
     throw ScenarioError(
@@ -187,10 +231,15 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
                             std::to_string(kMaxWaypoints) + " (NavigationGoal.waypoints_m)");
   }
   const std::vector<Value> obstacle_items = root.at("obstacles").list();
-  if (obstacle_items.size() > kMaxObstacles) {
+  // Each vehicle sees the others as obstacles too.
+  const std::size_t seen = obstacle_items.size() + (s.vehicles.empty() ? 0 : s.vehicles.size() - 1);
+  if (seen > kMaxObstacles) {
     throw ScenarioError(origin, "obstacles",
-                        std::to_string(obstacle_items.size()) + " obstacles; at most " +
-                            std::to_string(kMaxObstacles) +
+                        std::to_string(obstacle_items.size()) + " obstacles" +
+                            (s.vehicles.empty() ? std::string()
+                                                : " and " + std::to_string(s.vehicles.size() - 1) +
+                                                      " other vehicles") +
+                            "; at most " + std::to_string(kMaxObstacles) +
                             " (ControllerDiagnostics.distance_ratio)");
   }
   const double steps = s.duration_s * s.rates.plant_hz;
@@ -203,6 +252,12 @@ Scenario build(const YAML::Node& doc, const std::string& origin) {
   std::map<int, std::string> ids;  // id -> path of its first use
   for (const Value& item : obstacle_items) {
     s.obstacles.push_back(read_obstacle(item, defaults));
+    if (!s.vehicles.empty() && s.obstacles.back().id >= kVehicleObstacleIdBase) {
+      throw ScenarioError(origin, item.path() + ".id",
+                          "must be < " + std::to_string(kVehicleObstacleIdBase) +
+                              " with vehicles: (the other vehicles, as obstacles, take " +
+                              std::to_string(kVehicleObstacleIdBase) + " + their id)");
+    }
     const auto [it, inserted] = ids.emplace(s.obstacles.back().id, item.path());
     if (!inserted) {
       throw ScenarioError(

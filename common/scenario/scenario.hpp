@@ -32,8 +32,11 @@ class ScenarioError : public std::runtime_error {
 // Bounds every scenario is checked against (docs/scenario_schema.md).
 inline constexpr std::size_t kMaxObstacles = 32;  // ControllerDiagnostics' arrays (IDL)
 inline constexpr std::size_t kMaxWaypoints = 16;  // NavigationGoal.waypoints_m (IDL)
-inline constexpr double kMaxSteps = 1e9;          // duration_s * rates.plant_hz
-inline constexpr double kMaxPlantHz = 1e5;        // rates.plant_hz
+inline constexpr std::size_t kMaxVehicles = 16;   // vehicles: (docs/multi_vehicle.md)
+// A shared obstacle's id is below this; another vehicle, as an obstacle, has this plus its id.
+inline constexpr int kVehicleObstacleIdBase = 1000;
+inline constexpr double kMaxSteps = 1e9;    // duration_s * rates.plant_hz
+inline constexpr double kMaxPlantHz = 1e5;  // rates.plant_hz
 inline constexpr std::uintmax_t kMaxFileBytes = std::uintmax_t{1} << 20;  // a scenario file
 
 struct LoopRates {
@@ -59,6 +62,9 @@ struct ObstacleConfig {
   double k2 = 0.001;                    // k_{2,i}
   double c = 3.0;                       // c_{i,o}
   double exit_time_s = 0.5;             // T_{s,i}
+  // Set: another vehicle of the flight (docs/multi_vehicle.md). Its truth is that vehicle's
+  // VehicleState, not velocity_m_s; initial_position_m is its start, for the prior track.
+  std::optional<std::uint32_t> vehicle_id;
 };
 
 struct ChanceConstraintConfig {
@@ -186,6 +192,15 @@ struct OutputConfig {
   int trajectory_decimation = 10;  // write every N-th plant step to trajectory.csv
 };
 
+// One vehicle of a multi-vehicle flight (docs/multi_vehicle.md): its start, goal and size. The
+// vehicle model, gains, rates, noise, faults and shared obstacles are the file's, for all.
+struct VehicleEntry {
+  int id = 0;             // vehicle_id of its topics
+  double radius_m = 0.3;  // r_i: vehicles i and j keep d_ij >= r_i + r_j
+  QuadState initial_state;
+  GoalConfig goal;
+};
+
 struct Scenario {
   std::string name;
   std::filesystem::path source_file;
@@ -199,6 +214,13 @@ struct Scenario {
   Disturbance disturbance;  // as written in the file; fixes are applied by the runner
   GoalConfig goal;
   std::vector<ObstacleConfig> obstacles;
+  // position_control.obstacle_defaults: the gains an obstacle without its own gets (the other
+  // vehicles, as obstacles, too).
+  ObstacleConfig obstacle_defaults;
+  // vehicles: empty for one vehicle (initial_state, goal); else every vehicle of the flight, and
+  // vehicle_scenario() (scenario/vehicles.hpp) gives each one's own scenario.
+  std::vector<VehicleEntry> vehicles;
+  std::uint32_t vehicle_id = 0;  // the vehicle this scenario flies (vehicle_scenario())
   BlfGains blf;
   ObstacleVelocityMode velocity_mode = ObstacleVelocityMode::kKnown;
   AmfcParams amfc;

@@ -133,6 +133,11 @@ Service::Service(const std::string& node_name, int argc, char** argv,
     }
     scenario_ = load_scenario(scenario_file, overrides);
     for (const std::string& w : scenario_.warnings) spdlog::warn("{}: {}", scenario_file, w);
+    if (!scenario_.vehicles.empty()) {
+      throw ServiceError(
+          "vehicles: a multi-vehicle flight flies in one process for now (blf_inprocess; "
+          "docs/multi_vehicle.md); the services fly one vehicle");
+    }
     if (expect.empty()) {
       expected_ = node::flight_nodes(topo, scenario_);
     } else {

@@ -260,10 +260,11 @@ TEST(Nodes, EveryDeclaredParameterSectionIsReadByANode) {
     read.insert(n->spec().parameters.begin(), n->spec().parameters.end());
   }
   // A node that reads a section reads its sub-sections ("fixes" -> "fixes.thrust_floor",
-  // "obstacles" -> "obstacles[].radius_variation"). The top level and `faults` are the
-  // executors' (the clock's duration, the fault links).
+  // "obstacles" -> "obstacles[].radius_variation"). The top level, `faults` and `vehicles` are
+  // the executors' (the clock's duration, the fault links, one scenario per vehicle).
   const auto is_read = [&](std::string_view section) {
-    if (section == "(top level)" || section == "faults" || section.rfind("faults.", 0) == 0) {
+    if (section == "(top level)" || section == "faults" || section.rfind("faults.", 0) == 0 ||
+        section == "vehicles[]") {
       return true;
     }
     for (const std::string& r : read) {

@@ -275,11 +275,12 @@ TEST(ScenarioParse, FullMatricesEnumsAndObstacleOverrides) {
 // Errors: every message is "<file>: <dotted.key>: <problem>"
 
 TEST(ScenarioErrors, UnknownKeyAtTopLevel) {
-  EXPECT_EQ(text_error(kMinimal + "colour: red\n"),
-            "test.yaml: colour: unknown key (allowed here: name, description, duration_s, seed, "
-            "rates, vehicle, initial_state, disturbance, goal, obstacles, position_control, "
-            "attitude_control, fixes, chance_constraint, perception, sensors, estimator, faults, "
-            "failsafe, output)");
+  EXPECT_EQ(
+      text_error(kMinimal + "colour: red\n"),
+      "test.yaml: colour: unknown key (allowed here: name, description, duration_s, seed, "
+      "rates, vehicle, initial_state, disturbance, goal, obstacles, vehicles, position_control, "
+      "attitude_control, fixes, chance_constraint, perception, sensors, estimator, faults, "
+      "failsafe, output)");
   EXPECT_EQ(s1_error({"durration_s=5"}), "durration_s: unknown key (did you mean 'duration_s'?)");
 }
 

@@ -1,0 +1,76 @@
+// Many vehicles (docs/multi_vehicle.md): each one an obstacle to the others. Reciprocal avoidance
+// must keep every pair at d_ij >= r_i + r_j at every plant step, keep the shared obstacles'
+// spheres, and not deadlock: every vehicle reaches its goal. Flown in-process in lockstep.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "node/multi_vehicle.hpp"
+
+namespace blf {
+namespace {
+
+const std::string kDir = BLF_SCENARIO_DIR;
+
+void expect_safe_and_arrived(const MultiVehicleSimulation& sim) {
+  for (const PairMetrics& p : sim.pairs()) {
+    EXPECT_GE(p.min_distance_m, p.radius_sum_m)
+        << "vehicles " << p.vehicle_a << " and " << p.vehicle_b;
+    EXPECT_EQ(p.violation_steps, 0);
+  }
+  EXPECT_EQ(sim.pair_violation_steps(), 0);
+  EXPECT_EQ(sim.obstacle_violation_steps(), 0);
+  for (std::size_t v = 0; v < sim.vehicle_count(); ++v) {
+    const RunMetrics& m = sim.metrics(v);
+    EXPECT_FALSE(m.diverged) << "vehicle " << sim.scenario(v).vehicle_id << ": "
+                             << m.diverged_reason;
+    EXPECT_EQ(m.safety_violations, 0) << "vehicle " << sim.scenario(v).vehicle_id;
+    EXPECT_LE(m.final_position_error_m, sim.scenario(v).goal.goal_tolerance_m)
+        << "vehicle " << sim.scenario(v).vehicle_id << " did not reach its goal";
+  }
+  EXPECT_TRUE(sim.all_at_goal());
+}
+
+// Exactly head-on, no disturbance, no noise: the filter's tangential bias alone breaks the tie.
+TEST(MultiVehicle, HeadOnSwapPassesWithoutContactOrDeadlock) {
+  const Scenario s = load_scenario(kDir + "/swap_head_on_2.yaml");
+  MultiVehicleSimulation sim(s);
+  sim.run();
+  expect_safe_and_arrived(sim);
+  // They met: on the straight line they would have collided (d = 0 at t ~ 2.3 s).
+  ASSERT_EQ(sim.pairs().size(), 1u);
+  EXPECT_LT(sim.pairs()[0].min_distance_m, 1.5);
+}
+
+TEST(MultiVehicle, EightVehiclesSwapThroughACircleWithFourObstacles) {
+  const Scenario s = load_scenario(kDir + "/circle_swap_8.yaml");
+  ASSERT_EQ(s.vehicles.size(), 8u);
+  ASSERT_EQ(s.obstacles.size(), 4u);
+  MultiVehicleSimulation sim(s);
+  sim.run();
+  expect_safe_and_arrived(sim);
+  EXPECT_EQ(sim.pairs().size(), 28u);
+  double closest = 1e300;
+  for (const PairMetrics& p : sim.pairs()) closest = std::min(closest, p.min_distance_m);
+  EXPECT_LT(closest, 2.0);  // they crowd the centre; avoidance, not luck, kept them apart
+}
+
+TEST(MultiVehicle, SameFlightSameBits) {
+  const Scenario s =
+      load_scenario(kDir + "/swap_head_on_2.yaml",
+                    {"duration_s=4", "perception.measurement_cov_m2=[0.01, 0.01, 0.01]"});
+  MultiVehicleSimulation a(s), b(s);
+  a.run();
+  b.run();
+  EXPECT_EQ(multi_vehicle_metrics_json(a).dump(), multi_vehicle_metrics_json(b).dump());
+}
+
+TEST(MultiVehicle, RefusesTheEstimatorAndOneVehicle) {
+  const Scenario one = load_scenario(kDir + "/s1_stationary.yaml");
+  EXPECT_THROW(MultiVehicleSimulation{one}, std::invalid_argument);
+  const Scenario est = load_scenario(kDir + "/swap_head_on_2.yaml", {"estimator.enabled=true"});
+  EXPECT_THROW(MultiVehicleSimulation{est}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace blf
