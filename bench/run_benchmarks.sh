@@ -14,7 +14,7 @@
 # Usage: bench/run_benchmarks.sh [--lockstep-duration S] [--realtime-duration S] [--skip a,b,c]
 #                                [--realtime-scenario FILE]
 # Environment: BLF_BUILD_DIR (default build/), BLF_BENCH_DOMAIN_BASE (default 120; the run uses
-# 17 consecutive DDS domains from there, one per measurement, so leftovers cannot mix).
+# 21 consecutive DDS domains from there, one per measurement, so leftovers cannot mix).
 #
 # All DDS traffic stays on loopback: every process, ddsperf included, gets the shipped configs.
 # Background processes are started and stopped only by their PID; an EXIT trap stops any left.
@@ -41,8 +41,8 @@ while [ $# -gt 0 ]; do
     *) echo "run_benchmarks: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
 done
-if [ "$base" -lt 0 ] || [ $((base + 16)) -gt 232 ]; then
-  echo "run_benchmarks: BLF_BENCH_DOMAIN_BASE=$base: domains $base..$((base + 16)) must lie in 0..232" >&2
+if [ "$base" -lt 0 ] || [ $((base + 20)) -gt 232 ]; then
+  echo "run_benchmarks: BLF_BENCH_DOMAIN_BASE=$base: domains $base..$((base + 20)) must lie in 0..232" >&2
   exit 2
 fi
 
@@ -120,9 +120,13 @@ fi
 
 # --- (a) lockstep real-time factor ----------------------------------------------------------------
 # name | launcher vendor arguments
+# Shared memory (docs/dds.md): Fast DDS's SHM transport with data sharing; Cyclone over iceoryx,
+# whose RouDi the launcher starts and stops by PID.
 deployments=("fastdds|--vendor fastdds"
              "cyclonedds|--vendor cyclonedds"
-             "mixed|--vendor fastdds --vendor-of plant_sim=cyclonedds --vendor-of perception=cyclonedds")
+             "mixed|--vendor fastdds --vendor-of plant_sim=cyclonedds --vendor-of perception=cyclonedds"
+             "fastdds_shm|--vendor fastdds --transport shm"
+             "cyclonedds_shm|--vendor cyclonedds --transport shm")
 launch_run() {  # launch_run MODE NAME DOMAIN DURATION VENDOR-ARGS...
   local mode=$1 name=$2 domain=$3 dur=$4 out="$runs/${1}_$2"
   shift 4
@@ -164,7 +168,7 @@ fi
 if ! skipped b; then
   part_start b "real-time S1, ${realtime_s} s: sense-to-actuate latency ($(basename "$realtime_scenario"))"
   run_scenario="$realtime_scenario"
-  i=3
+  i=5
   for d in "${deployments[@]}"; do
     name=${d%%|*}; args=${d#*|}
     say "[b] realtime $name (domain $((base + i))) ..."
@@ -215,7 +219,7 @@ if ! skipped c; then
   part_start c "one-hop latency (RTT/2), VehicleState 168 B out, echo back"
   # Our Cyclone seam and ddsperf alternate in two rounds per load, so that drift of this noisy VM
   # hits both alike; the ratio uses the mean of the two rounds on each side.
-  d=$((base + 6))
+  d=$((base + 10))
   for r in 1 2; do
     say "[c] round $r: seam cyclonedds, 1 kHz (domain $d) ..."
     seam_run "cyc_1khz_r$r" $d cyclonedds cyclonedds 1000 5000 500; d=$((d + 1))
@@ -244,6 +248,7 @@ say ""
 # --- tables and benchmarks.json -----------------------------------------------------------------------
 RUNS="$runs" OUT="$results/benchmarks.json" LOCKSTEP_S="$lockstep_s" REALTIME_S="$realtime_s" \
 LOAD_BEFORE="$load_before" LOAD_AFTER="$load_after" PART_LOADS="$part_loads" ELAPSED="$elapsed" NPROC="$(nproc)" \
+BENCH_DATE="$(date -u +%Y-%m-%dT%H:%MZ)" \
 python3 - <<'EOF'
 import json, os, pathlib, re, statistics
 
@@ -264,16 +269,20 @@ def read(p, default="?"):
 def fmt(x, spec):
     return "n/a" if x is None else format(x, spec)
 
-out = {"machine": {"cores": int(os.environ["NPROC"]),
+out = {"date": os.environ["BENCH_DATE"],
+       "machine": {"cores": int(os.environ["NPROC"]),
                    "load_average_before": os.environ["LOAD_BEFORE"],
                    "load_average_after": os.environ["LOAD_AFTER"],
                    "load_average_at_part_start": dict(
                        x.split("=", 1) for x in os.environ["PART_LOADS"].split(";") if x)},
        "elapsed_s": int(os.environ["ELAPSED"]),
-       "targets": {"lockstep_rtf_cyclonedds_min": 10, "lockstep_rtf_fastdds_min": 3,
-                   "seam_overhead_max": 0.20, "sense_to_actuate_p99_ms_max": 0.5}}
+       # Issue 13's targets for this VM (issue 3 asked 3x Fast DDS, 10x Cyclone, p99 0.5 ms).
+       "targets": {"lockstep_rtf_cyclonedds_min": 25, "lockstep_rtf_fastdds_min": 8,
+                   "seam_overhead_max": 0.10, "sense_to_actuate_p99_ms_max_cyclonedds": 0.15,
+                   "sense_to_actuate_p99_ms_max_fastdds": 0.3}}
 VENDORS = {"fastdds": "all Fast DDS", "cyclonedds": "all Cyclone DDS",
-           "mixed": "mixed (plant_sim, perception on Cyclone; rest Fast DDS)"}
+           "mixed": "mixed (plant_sim, perception on Cyclone; rest Fast DDS)",
+           "fastdds_shm": "all Fast DDS, shared memory", "cyclonedds_shm": "all Cyclone DDS, iceoryx"}
 
 # Hops on the lockstep critical path per plant step: VehicleState -> attitude_control ->
 # ThrustTorque -> mixer -> RotorCommand (3), plus one at each 5th step (AttitudeSetpoint from
@@ -301,7 +310,7 @@ if (runs / "inprocess").exists() or any(runs.glob("lockstep_*")):
             continue
         rtf, wall = m["real_time_factor"], m["wall_time_s"]
         step_us = wall / max(1, m["sim_steps"]) * 1e6
-        target = {"fastdds": 3, "cyclonedds": 10}.get(name)
+        target = {"fastdds": 8, "cyclonedds": 25, "fastdds_shm": 8, "cyclonedds_shm": 25}.get(name)
         verdict = "-" if target is None else ("PASS" if rtf >= target else "MISS")
         part[name] = {"real_time_factor": rtf, "wall_time_s": wall, "sim_steps": m["sim_steps"],
                       "step_wall_us": step_us, "implied_per_hop_us": step_us / HOPS,
@@ -338,14 +347,16 @@ if any(runs.glob("realtime_*")):
             part[name] = {"exit_code": rc, "error": "no latency in metrics"}
             print(f"| {label} | failed | | | | | | | | {rc} |")
             continue
-        verdict = "PASS" if lat["p99"] <= 0.5 else "MISS"
+        p99_max = 0.15 if name.startswith("cyclonedds") else 0.3  # mixed: Fast DDS's
+        verdict = "PASS" if lat["p99"] <= p99_max else "MISS"
         part[name] = dict(lat, steps_on_held_command=m.get("steps_on_held_command"),
                           flown_s=m.get("duration_s"), diverged=m.get("diverged"),
                           diverged_time_s=m.get("diverged_time_s"),
                           safety_violations=m.get("safety_violations"),
-                          target_p99_ms=0.5, verdict=verdict, exit_code=rc)
+                          target_p99_ms=p99_max, verdict=verdict, exit_code=rc,
+                          quantiles_ms=m.get("state_to_rotor_command_latency_quantiles_ms"))
         print(f"| {label} | {lat['p50']:.3f} | {lat['p99']:.3f} | {lat['max']:.3f} | {lat['count']} | "
-              f"{m.get('steps_on_held_command', '?')} | <= 0.5 | {verdict} | "
+              f"{m.get('steps_on_held_command', '?')} | <= {p99_max} | {verdict} | "
               f"{m.get('safety_violations', '?')} | {outcome(m, rc)} |")
     print()
     out["realtime"] = part
@@ -419,11 +430,11 @@ if any(runs.glob("seam_*")) or any(runs.glob("ddsperf_*")):
             row(load_label, f"ddsperf (Cyclone), round {i + 1}", ref[i])
         if cyc_p and ok:
             ratio = cyc_p["median"] / ref_p["median"]
-            verdict = "PASS" if ratio <= 1.20 else "MISS"
+            verdict = "PASS" if ratio <= 1.10 else "MISS"
             res.update(ratio=ratio, ratio_p90=cyc_p["p90"] / ref_p["p90"],
                        ratio_p99=cyc_p["p99"] / ref_p["p99"], verdict=verdict)
             row(load_label, "**seam Cyclone DDS, mean of rounds**", cyc_p, f"**{ratio:.2f}**",
-                "<= 1.20", f"**{verdict}**")
+                "<= 1.10", f"**{verdict}**")
             row(load_label, "**ddsperf (Cyclone), mean of rounds**", ref_p)
         others = [("seam_fastdds", "seam Fast DDS", f"fast_{load_key}")]
         if load_key == "1khz":
@@ -442,10 +453,15 @@ if any(runs.glob("seam_*")) or any(runs.glob("ddsperf_*")):
           "percentiles, count-weighted, first second dropped. Seam: blf_bus_latency, lockstep QoS "
           "(reliable, keep-last 64), percentiles over all samples after the warm-up; write() is "
           "the time spent in Writer::write. Closed loop: the next ping on each echo, as in "
-          "lockstep. Target: the seam adds <= 20 % to Cyclone's own one-hop latency; the Fast DDS "
+          "lockstep. Target: the seam adds <= 10 % to Cyclone's own one-hop latency; the Fast DDS "
           "ratio compares two implementations and has no target.\n")
     out["one_hop_latency_us"] = part
 
 pathlib.Path(os.environ["OUT"]).write_text(json.dumps(out, indent=2) + "\n")
 print(f"Written: {os.environ['OUT']}")
 EOF
+
+# The summary figure (bench/plot_summary.py): real-time factor per deployment and transport, and
+# the latency distributions.
+python3 "$root/bench/plot_summary.py" --results "$results/benchmarks.json" --out "$results/summary.png" ||
+  say "warning: no summary figure (bench/plot_summary.py)"
