@@ -11,11 +11,15 @@ tracked by PID (and get SIGTERM if this launcher dies), so none is left behind.
 
 Writes into the output folder: one <service>.log per service, each service's <service>.json,
 the plant's trajectory.csv, and metrics.json (plant metrics merged with every service's stats).
+A scenario with vehicles: (docs/multi_vehicle.md) gets one set of the flight's services per
+vehicle, with --vehicle-id, writing into <out>/v<ID>/; the tools run once, with the first
+vehicle's; <out>/metrics.json then sums up the vehicles and every pair.
 
 Exit codes: 0 flown, 1 the run diverged, 2 bad input, 3 readiness timed out,
 4 a service failed, 130 interrupted.
 """
 import argparse
+import copy
 import ctypes
 import json
 import os
@@ -265,13 +269,16 @@ def scenario_digest(scenario, overrides):
 
 
 class Launcher:
-    def __init__(self, args):
+    def __init__(self, args, vehicle=None):
+        """`vehicle`: the id of the vehicle these services fly, in a multi-vehicle flight."""
         self.a = args
+        self.vehicle = vehicle
         self.procs = {}  # name -> Popen
         self.logs = {}
         self.interrupted = False
         self.bin = pathlib.Path(args.bin_dir)
-        self.out = pathlib.Path(args.out)
+        self.out = pathlib.Path(args.out) / (f"v{vehicle}" if vehicle is not None else "")
+        self.sinks = [self]  # the launchers the status monitor feeds (one per vehicle)
         self.env = dds_environment(args.transport)
         self.roudi = None  # iox-roudi, for Cyclone DDS on shared memory
         self.keystore = pathlib.Path(args.secure).resolve() if args.secure is not None else None
@@ -315,12 +322,18 @@ class Launcher:
                 continue
             if "monitor" in st:
                 started.set()
-            elif (st.get("service") in self.a.services and st.get("vendor") == vendor
-                  and st.get("scenario_digest") == self.digest):
-                with self.status_lock:
-                    self.status[st["service"]] = st
-                    self.seen[st["service"]] = time.monotonic()
+            else:
+                for sink in self.sinks:
+                    sink.take_status(st, vendor)
         started.set()
+
+    def take_status(self, st, vendor):
+        mine = self.vehicle is None or st.get("vehicle_id") == self.vehicle
+        if (mine and st.get("service") in self.a.services and st.get("vendor") == vendor
+                and st.get("scenario_digest") == self.digest):
+            with self.status_lock:
+                self.status[st["service"]] = st
+                self.seen[st["service"]] = time.monotonic()
 
     def state_of(self, name):
         with self.status_lock:
@@ -332,6 +345,8 @@ class Launcher:
                 "--vendor", self.a.vendors[name], "--input-timeout", str(self.a.input_timeout)]
         for s in self.a.set:
             args += ["--set", s]
+        if self.vehicle is not None:
+            args += ["--vehicle-id", str(self.vehicle)]
         if expect:  # (not while validating: the flight is what --validate tells)
             args += ["--expect", ",".join(self.a.services)]
         if self.a.record and name != "recorder":
@@ -364,6 +379,9 @@ class Launcher:
         if flight is None:
             sys.exit(f"launch: {exe} --validate did not name the flight's services")
         self.fit_to_flight(flight)
+        # A multi-vehicle flight: the ids, in the scenario's order (else none).
+        return next(([int(v) for v in line.split(":", 1)[1].strip().split(",")]
+                     for line in r.stdout.splitlines() if line.startswith("vehicles:")), [])
 
     def fit_to_flight(self, flight):
         """Drops the services this scenario does not fly (a node with when= in the manifest whose
@@ -411,18 +429,25 @@ class Launcher:
             self.roudi.kill()
             self.roudi.wait()
 
-    def start(self):
+    def start(self, monitor=True):
+        """`monitor`: start the status monitor and RouDi (the first vehicle's launcher does)."""
         self.started_at = time.time()
-        self.start_roudi()
+        if monitor:
+            self.start_roudi()
         ready = self.out / "ready"  # the services' ready files, for tools without DDS
         ready.mkdir(parents=True, exist_ok=True)
         for f in ready.iterdir():
             f.unlink()
-        self.start_monitor()
+        if monitor:
+            self.start_monitor()
         for name in self.a.only:
             self.spawn(name, "w")
         self.say("started " + ", ".join(f"{n} (pid {p.pid}, {self.a.vendors[n]})"
                                         for n, p in self.procs.items()))
+
+    def say(self, text):
+        who = f" vehicle {self.vehicle}:" if self.vehicle is not None else ""
+        print(f"launch:{who} {text}", flush=True)
 
     def spawn(self, name, mode, join=False):
         """Starts a service; `join`: mid-flight (a restart), so it accepts input stamps from
@@ -464,9 +489,6 @@ class Launcher:
             if not (self.keystore / "enclaves" / name / "permissions.p7s").is_file():
                 sys.exit(f"launch: --secure {self.keystore}: no enclave for {name} "
                          f"(make the keystore again with deploy/keystore.sh --force)")
-
-    def say(self, text):
-        print(f"launch: {text}", flush=True)
 
     def say_bridge(self):
         """Where to look: the port the bridge bound (it writes it before it is ready)."""
@@ -530,71 +552,83 @@ class Launcher:
         return f"t = {st['last_sim_time_s']:.2f} / {st['run_duration_s']:.1f} s"
 
     def supervise(self):
-        t0 = time.monotonic()
-        kills = list(self.a.kills)
-        restarts = [item + ["running"] for item in self.a.restarts]
-        last_shown = None
+        self.begin_supervision()
         while not self.interrupted:
-            for item in list(kills):
-                if time.monotonic() - t0 >= item[1] and item[0] in self.procs:
-                    self.say(f"fault injection: SIGKILL {item[0]} (pid {self.procs[item[0]].pid})")
-                    self.procs[item[0]].send_signal(signal.SIGKILL)
-                    kills.remove(item)
-            for item in restarts:  # [service, at, gap, phase]
-                name, at, gap = item[0], item[1], item[2]
-                if item[3] == "running" and time.monotonic() - t0 >= at:
-                    old = self.procs[name]
-                    self.say(f"fault injection: SIGKILL {name} (pid {old.pid}), restart in {gap:g} s")
-                    old.send_signal(signal.SIGKILL)
-                    old.wait()
-                    item[3] = "dead"
-                elif item[3] == "dead" and time.monotonic() - t0 >= at + gap:
-                    self.spawn(name, "a", join=True)
-                    self.say(f"restarted {name} (pid {self.procs[name].pid}, "
-                             f"{self.a.vendors[name]})")
-                    item[3] = "restarted"
-            for item in self.a.stops:  # [service, at, for, phase]
-                name, at, span = item[0], item[1], item[2]
-                if item[3] == "running" and time.monotonic() - t0 >= at:
-                    self.say(f"fault injection: SIGSTOP {name} (pid {self.procs[name].pid}) "
-                             f"for {span:g} s")
-                    self.procs[name].send_signal(signal.SIGSTOP)
-                    item[3] = "stopped"
-                elif item[3] == "stopped" and time.monotonic() - t0 >= at + span:
-                    self.procs[name].send_signal(signal.SIGCONT)
-                    self.say(f"fault injection: SIGCONT {name} (pid {self.procs[name].pid})")
-                    item[3] = "continued"
-            restarting = {item[0] for item in restarts if item[3] == "dead"}
-            plant = self.procs.get(CLOCK)
-            if plant is not None and plant.poll() is not None:
-                return self.finish_after_plant(plant.returncode)
-            for mon in self.monitors:
-                if mon.poll() is not None:
-                    self.say(f"blf_status (pid {mon.pid}) exited with code {mon.returncode}; "
-                             "without it no status is seen: stopping the run")
-                    return 4
-            for name in self.procs:
-                if self.state_of(name) == "failed" and name not in restarting:
-                    if self.spare(name, "reported FAILED", t0):
-                        continue
-                    self.say(f"{name} reported FAILED; stopping the run:\n{self.tail(name)}")
-                    return 4
-            for name, p in self.procs.items():
-                rc = p.poll()
-                if rc is not None and rc != 0 and name not in restarting:
-                    if self.spare(name, f"died with code {rc}", t0):
-                        continue
-                    self.say(f"{name} (pid {p.pid}) died with code {rc}; stopping the run:\n"
-                             f"{self.tail(name)}")
-                    return 4
-            self.watch_heartbeats(restarting)
-            if not self.a.quiet:
-                prog = self.progress()
-                if prog and prog != last_shown:
-                    self.say(prog)
-                    last_shown = prog
+            rc = self.supervise_step()
+            if rc is not None:
+                return rc
             time.sleep(0.1 if self.a.quiet else 0.5)
         return 130
+
+    def begin_supervision(self):
+        self.t0 = time.monotonic()
+        self.pending_kills = list(self.a.kills)
+        self.restart_items = [item + ["running"] for item in self.a.restarts]
+        self.last_shown = None
+
+    def supervise_step(self):
+        """One look at the flight: the fault injections due, the plant's end, failures,
+        heartbeats and progress. The launcher's exit code once the run is over, else None."""
+        t0, kills, restarts = self.t0, self.pending_kills, self.restart_items
+        for item in list(kills):
+            if time.monotonic() - t0 >= item[1] and item[0] in self.procs:
+                self.say(f"fault injection: SIGKILL {item[0]} (pid {self.procs[item[0]].pid})")
+                self.procs[item[0]].send_signal(signal.SIGKILL)
+                kills.remove(item)
+        for item in restarts:  # [service, at, gap, phase]
+            name, at, gap = item[0], item[1], item[2]
+            if item[3] == "running" and time.monotonic() - t0 >= at:
+                old = self.procs[name]
+                self.say(f"fault injection: SIGKILL {name} (pid {old.pid}), restart in {gap:g} s")
+                old.send_signal(signal.SIGKILL)
+                old.wait()
+                item[3] = "dead"
+            elif item[3] == "dead" and time.monotonic() - t0 >= at + gap:
+                self.spawn(name, "a", join=True)
+                self.say(f"restarted {name} (pid {self.procs[name].pid}, "
+                         f"{self.a.vendors[name]})")
+                item[3] = "restarted"
+        for item in self.a.stops:  # [service, at, for, phase]
+            name, at, span = item[0], item[1], item[2]
+            if item[3] == "running" and time.monotonic() - t0 >= at:
+                self.say(f"fault injection: SIGSTOP {name} (pid {self.procs[name].pid}) "
+                         f"for {span:g} s")
+                self.procs[name].send_signal(signal.SIGSTOP)
+                item[3] = "stopped"
+            elif item[3] == "stopped" and time.monotonic() - t0 >= at + span:
+                self.procs[name].send_signal(signal.SIGCONT)
+                self.say(f"fault injection: SIGCONT {name} (pid {self.procs[name].pid})")
+                item[3] = "continued"
+        restarting = {item[0] for item in restarts if item[3] == "dead"}
+        plant = self.procs.get(CLOCK)
+        if plant is not None and plant.poll() is not None:
+            return self.finish_after_plant(plant.returncode)
+        for mon in self.monitors:
+            if mon.poll() is not None:
+                self.say(f"blf_status (pid {mon.pid}) exited with code {mon.returncode}; "
+                         "without it no status is seen: stopping the run")
+                return 4
+        for name in self.procs:
+            if self.state_of(name) == "failed" and name not in restarting:
+                if self.spare(name, "reported FAILED", t0):
+                    continue
+                self.say(f"{name} reported FAILED; stopping the run:\n{self.tail(name)}")
+                return 4
+        for name, p in self.procs.items():
+            rc = p.poll()
+            if rc is not None and rc != 0 and name not in restarting:
+                if self.spare(name, f"died with code {rc}", t0):
+                    continue
+                self.say(f"{name} (pid {p.pid}) died with code {rc}; stopping the run:\n"
+                         f"{self.tail(name)}")
+                return 4
+        self.watch_heartbeats(restarting)
+        if not self.a.quiet:
+            prog = self.progress()
+            if prog and prog != self.last_shown:
+                self.say(prog)
+                self.last_shown = prog
+        return None
 
     def spare(self, name, what, t0):
         """The tools are outside the control loop: the flight goes on without the bridge or the
@@ -750,6 +784,110 @@ class Launcher:
         return True
 
 
+def say(text):
+    print(f"launch: {text}", flush=True)
+
+
+SEVERITY = {0: 0, 1: 1, 2: 4, 3: 3, 4: 5, 130: 6}  # which exit code of a fleet's wins
+
+
+def fleet_metrics(fleet, rc):
+    """<out>/metrics.json of a multi-vehicle flight: each vehicle's summary (its own
+    v<ID>/metrics.json has the rest) and every pair, from the plants' metrics of the other
+    vehicles as obstacles (id 1000 + their id; both plants of a pair measure the same steps)."""
+    vehicles, pairs = {}, {}
+    for launcher in fleet:
+        f = launcher.out / "metrics.json"
+        m = json.loads(f.read_text()) if f.exists() else {}
+        vehicles[str(launcher.vehicle)] = {
+            k: m.get(k) for k in ("final_position_error_m", "time_to_goal_s", "safety_violations",
+                                  "diverged", "diverged_reason", "real_time_factor")}
+        for o in m.get("obstacles", []):
+            if o["id"] < 1000:
+                continue
+            key = tuple(sorted((launcher.vehicle, o["id"] - 1000)))
+            p = pairs.setdefault(key, {"vehicles": list(key), "min_distance_m": None,
+                                       "safety_radius_m": o["safety_radius_m"],
+                                       "violation_steps": 0})
+            d = o["min_distance_m"]
+            p["min_distance_m"] = d if p["min_distance_m"] is None else min(p["min_distance_m"], d)
+            p["violation_steps"] = max(p["violation_steps"], o["violation_steps"])
+    merged = {"scenario": fleet[0].a.scenario, "mode": fleet[0].a.mode,
+              "vendors": fleet[0].a.vendors, "launcher_exit_code": rc, "vehicles": vehicles,
+              "pairs": [pairs[k] for k in sorted(pairs)],
+              "pair_violation_steps": sum(p["violation_steps"] for p in pairs.values())}
+    path = pathlib.Path(fleet[0].a.out) / "metrics.json"
+    path.write_text(json.dumps(merged, indent=2) + "\n")
+
+
+def fly_fleet(a, first, ids):
+    """One launcher per vehicle (docs/multi_vehicle.md), on one domain; the first one also runs
+    the status monitor, RouDi and the tools. A failure anywhere stops every vehicle."""
+    fleet = []
+    for k, vid in enumerate(ids):
+        va = copy.copy(a)
+        if k > 0:
+            va.services = [s for s in a.services if s not in TOOLS]
+            va.only = [s for s in a.only if s not in TOOLS]
+            va.vendors = {s: v for s, v in a.vendors.items() if s in va.services}
+        launcher = Launcher(va, vehicle=vid)
+        launcher.keystore = first.keystore
+        launcher.out.mkdir(parents=True, exist_ok=True)
+        for stale in ("metrics.json", "plant_metrics.json", "bridge.port"):
+            (launcher.out / stale).unlink(missing_ok=True)
+        fleet.append(launcher)
+    fleet[0].sinks = fleet
+
+    def on_signal(signum, _frame):
+        for launcher in fleet:
+            launcher.interrupted = True
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+
+    rc = 4
+    try:
+        for k, launcher in enumerate(fleet):
+            launcher.start(monitor=k == 0)
+        rc = 0
+        for launcher in fleet:
+            rc = launcher.wait_ready()
+            if rc != 0:
+                break
+        if rc == 0:
+            say(f"all {len(fleet)} vehicles ready ({a.mode}); flying {a.scenario}")
+            for launcher in fleet:
+                launcher.begin_supervision()
+            done = {}
+            while len(done) < len(fleet) and not fleet[0].interrupted:
+                for launcher in fleet:
+                    if launcher.vehicle not in done:
+                        r = launcher.supervise_step()
+                        if r is not None:
+                            done[launcher.vehicle] = r
+                if any(r not in (0, 1) for r in done.values()):
+                    break  # a failure: stop the others too
+                time.sleep(0.1 if a.quiet else 0.5)
+            rc = max(done.values(), key=lambda r: SEVERITY.get(r, 5)) if done else 130
+    except RuntimeError as e:
+        say(str(e))
+        rc = 4
+    finally:
+        if fleet[0].interrupted:
+            say("interrupted; stopping every service")
+            rc = 130
+        for launcher in reversed(fleet):  # the first last: it has the monitor
+            launcher.stop_all()
+        fleet[0].stop_roudi()
+        for launcher in fleet:
+            if not launcher.merge_metrics(rc) and rc == 0:
+                rc = 2
+        fleet_metrics(fleet, rc)
+    for launcher in fleet:
+        launcher.print_summary()
+    say(f"done, exit code {rc}; outputs in {a.out} (one folder per vehicle)")
+    return rc
+
+
 def main(argv):
     a = parse_args(argv)
     if a.out is None:
@@ -758,9 +896,11 @@ def main(argv):
     for stale in ("metrics.json", "plant_metrics.json", "bridge.port"):
         (pathlib.Path(a.out) / stale).unlink(missing_ok=True)
     launcher = Launcher(a)
-    launcher.validate()
+    vehicles = launcher.validate()
     if launcher.keystore is not None:
         launcher.make_keystore()
+    if vehicles:
+        return fly_fleet(a, launcher, vehicles)
 
     def on_signal(signum, _frame):
         launcher.interrupted = True

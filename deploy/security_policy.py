@@ -38,7 +38,7 @@ def enclaves(tools=False):
     """{enclave: (topics it may publish, topics it may subscribe)}, from the manifest.
 
     A flight node publishes its own topics and every "*" topic (ServiceStatus, BarrierClearance),
-    and subscribes to what it reads. The tools (the recorder, the bridge) subscribe to everything
+    and subscribes to what it reads (a peers= topic too: the other vehicles'). The tools (the recorder, the bridge) subscribe to everything
     and publish only their ServiceStatus heartbeat, which the launcher supervises. blf_status
     reads ServiceStatus.
     `tools` (keystore.sh --tools) adds two that can write what a flight node writes, so they are
@@ -47,8 +47,8 @@ def enclaves(tools=False):
     out = {}
     for node in FLIGHT:
         pub = [t["name"] for t in MANIFEST["topics"] if t["writer"] in (node, "*")]
-        sub = [t["name"] for t in MANIFEST["topics"]
-               if node in t["readers"] or "*" in t["readers"]]
+        sub = [t["name"] for t in MANIFEST["topics"]  # peers=: from the other vehicles
+               if node in t["readers"] or "*" in t["readers"] or node in t["peers"]]
         out[node] = (pub, sub)
     for tool in (n["name"] for n in MANIFEST["nodes"] if n["role"] == "tool"):
         out[tool] = (["ServiceStatus"], list(TOPICS))

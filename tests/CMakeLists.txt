@@ -168,6 +168,13 @@ set_tests_properties(distributed.LockstepSharedMemory.test_fastdds
   distributed.LauncherFailures.test_sigterm_at_any_moment_leaves_no_process
   PROPERTIES RESOURCE_LOCK iox_roudi)
 
+# Many vehicles on DDS (docs/multi_vehicle.md): four, bit for bit with in-process, per vendor.
+blf_python_tests(test_multi_vehicle distributed 400
+  LockstepFleet.test_fastdds LockstepFleet.test_cyclonedds LockstepFleet.test_mixed
+  FleetServices.test_a_service_flies_a_vehicle_of_the_scenario
+  FleetServices.test_security_lets_the_peers_readers_read_the_others
+  FleetServices.test_validate_names_the_vehicles)
+
 # ServiceStatus: blf_status, the launcher's progress, the scenario digest check.
 blf_python_tests(test_status distributed 120
   Status.test_blf_status_follows_every_service_through_a_run
@@ -199,12 +206,6 @@ add_test(NAME docs.scenario_schema_params
 set_tests_properties(docs.scenario_schema_params PROPERTIES LABELS deploy)
 
 # deploy/compose.py: the compose file comes from the manifest, and docker-compose accepts it.
-# A multi-vehicle scenario flies in-process only: a service refuses it, naming why (exit 2).
-add_test(NAME deploy.services_refuse_vehicles
-         COMMAND $<TARGET_FILE:plant_sim> --scenario ${PROJECT_SOURCE_DIR}/deploy/scenarios/circle_swap_8.yaml
-                 --validate)
-set_tests_properties(deploy.services_refuse_vehicles PROPERTIES LABELS deploy
-  PASS_REGULAR_EXPRESSION "vehicles: a multi-vehicle flight flies in one process for now")
 add_test(NAME deploy.compose
          COMMAND ${Python3_EXECUTABLE} -m unittest -v test_compose
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/integration)

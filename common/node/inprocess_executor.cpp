@@ -99,6 +99,14 @@ void InProcessExecutor::route(std::size_t from, const Outbox& out, std::int64_t 
     using T = std::decay_t<decltype(m)>;
     const auto topic = static_cast<std::size_t>(bus::TopicOf<T>::id);
     const Group& g = groups_[from];
+    if constexpr (!requires { m.vehicle_id; }) {
+      // Not a vehicle's (ObstacleTruth, the shared world): every vehicle's readers take it, as
+      // on the bus, where it has no vehicle key.
+      for (const Group& h : groups_) {
+        for (NodeLinks* n : (mission ? h.mission_readers : h.readers)[topic]) give(n, m);
+      }
+      return;
+    }
     for (NodeLinks* n : (mission ? g.mission_readers : g.readers)[topic]) give(n, m);
     if (mission) return;
     for (std::size_t other = 0; other < groups_.size(); ++other) {

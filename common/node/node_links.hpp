@@ -85,13 +85,27 @@ inline std::map<std::uint32_t, std::uint32_t> obstacle_index(const Scenario& s) 
   return m;
 }
 
-// The vehicle_id -> scenario index map of the other vehicles, as obstacles.
+// The vehicle_id -> instance map of the other vehicles (0, 1, ... in scenario order).
 inline std::map<std::uint32_t, std::uint32_t> other_vehicle_index(const Scenario& s) {
   std::map<std::uint32_t, std::uint32_t> m;
-  for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
-    if (s.obstacles[i].vehicle_id) m[*s.obstacles[i].vehicle_id] = static_cast<std::uint32_t>(i);
+  for (const ObstacleConfig& o : s.obstacles) {
+    if (o.vehicle_id) m.emplace(*o.vehicle_id, static_cast<std::uint32_t>(m.size()));
   }
   return m;
+}
+
+// The instances of an input, each due at its steps: ObstacleTruth, the shared obstacles (the
+// other vehicles have their own VehicleState); another input per obstacle (the tracks), every
+// obstacle; from the other vehicles, those; else one.
+inline std::size_t input_instances(const InputSpec& in, const Scenario& s) {
+  const auto vehicles = static_cast<std::size_t>(
+      std::count_if(s.obstacles.begin(), s.obstacles.end(),
+                    [](const ObstacleConfig& o) { return o.vehicle_id.has_value(); }));
+  if (in.per_obstacle) {
+    return s.obstacles.size() - (in.topic == bus::TopicId::kObstacleTruth ? vehicles : 0);
+  }
+  if (in.other_vehicles) return vehicles;
+  return 1;
 }
 
 // One node with its input links, inbox and outbox.
@@ -111,8 +125,7 @@ class NodeLinks {
         if constexpr (requires(const T& m) { m.stamp.sim_step; }) {
           slot(in.topic) = links_.size();
           links_.push_back(std::make_unique<TypedInputLink<T>>(in, s, node.spec().name));
-          const bool keyed = in.per_obstacle || in.other_vehicles;
-          last_step_.emplace_back(keyed ? std::max<std::size_t>(s.obstacles.size(), 1) : 1, -1);
+          last_step_.emplace_back(std::max<std::size_t>(input_instances(in, s), 1), -1);
           if (in.other_vehicles) peers_[static_cast<std::size_t>(in.topic)] = true;
         } else {
           throw std::invalid_argument(node.spec().name + ": input " + bus::topic_name(in.topic) +
@@ -125,8 +138,8 @@ class NodeLinks {
   Node& node() { return node_; }
   const NodeSpec& spec() const { return node_.spec(); }
   // The scenario index of a keyed sample, or -1 for an obstacle the scenario does not have. A
-  // vehicle topic read from the other vehicles: the index of that vehicle as an obstacle (-1 for
-  // this vehicle's own or an unknown one); else 0 for this vehicle's own, -1 for another's.
+  // vehicle topic read from the other vehicles: that vehicle's instance (other_vehicle_index;
+  // -1 for this vehicle's own or an unknown one); else 0 for this vehicle's own, -1 for another's.
   template <class T>
   long instance(const T& m) const {
     if constexpr (requires { m.obstacle_id; }) {

@@ -36,15 +36,25 @@ void PerceptionNode::configure(const Scenario& s) {
 }
 
 bool PerceptionNode::step(const node::StepContext& ctx, const node::Inbox& in, node::Outbox& out) {
+  // Measured in the scenario's obstacle order, whatever order the samples came in: each
+  // measurement draws its noise from one generator, so the order is part of the flight's bits
+  // (the other vehicles' states come from several writers, docs/multi_vehicle.md).
+  measurements_.clear();
   for (const msg::ObstacleTruth& m : in.get<msg::ObstacleTruth>()) {
-    const std::size_t i = index_.at(m.obstacle_id);
-    stage_->measure(i, m.stamp.sim_time_s, {node::vec3(m.position_m), node::vec3(m.velocity_m_s)});
-    measured_wall_ns_[i] = m.stamp.state_wall_time_ns;
+    measurements_.push_back({index_.at(m.obstacle_id), m.stamp.sim_time_s,
+                             m.stamp.state_wall_time_ns, node::vec3(m.position_m),
+                             node::vec3(m.velocity_m_s)});
   }
   for (const msg::VehicleState& m : in.get<msg::VehicleState>()) {  // the links keep the others'
-    const std::size_t i = index_.at(kVehicleObstacleIdBase + m.vehicle_id);
-    stage_->measure(i, m.stamp.sim_time_s, {node::vec3(m.position_m), node::vec3(m.velocity_m_s)});
-    measured_wall_ns_[i] = m.stamp.state_wall_time_ns;
+    measurements_.push_back({index_.at(kVehicleObstacleIdBase + m.vehicle_id), m.stamp.sim_time_s,
+                             m.stamp.state_wall_time_ns, node::vec3(m.position_m),
+                             node::vec3(m.velocity_m_s)});
+  }
+  std::stable_sort(measurements_.begin(), measurements_.end(),
+                   [](const Measurement& a, const Measurement& b) { return a.index < b.index; });
+  for (const Measurement& z : measurements_) {
+    stage_->measure(z.index, z.t_s, {z.position_m, z.velocity_m_s});
+    measured_wall_ns_[z.index] = z.wall_ns;
   }
   msg::ObstacleTrack tr{};
   tr.vehicle_id = ctx.vehicle_id;

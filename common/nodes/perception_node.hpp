@@ -25,6 +25,13 @@ class PerceptionNode : public node::Node {
   std::optional<PerceptionStage> stage_;
   std::map<std::uint32_t, std::size_t> index_;
   std::vector<std::int64_t> measured_wall_ns_;  // of each track's measurement; 0: the prior
+  struct Measurement {
+    std::size_t index;  // the obstacle's, in scenario order
+    double t_s;
+    std::int64_t wall_ns;
+    Vec3 position_m, velocity_m_s;
+  };
+  std::vector<Measurement> measurements_;  // of one step; kept: no allocation per step
   std::uint64_t seq_ = 0;
 };
 

@@ -32,6 +32,8 @@ void PlantNode::configure(const Scenario& s) {
   last_command_step_ = -1;
   max_gap_steps_ = 0;
   failsafe_ = {};
+  // The shared obstacles are one world: the first vehicle's plant publishes their truth for all.
+  publishes_truth_ = s.vehicles.empty() || static_cast<int>(s.vehicle_id) == s.vehicles.front().id;
   peer_obstacles_.clear();
   peer_truth_.assign(s.obstacles.size(), {Vec3::Zero(), Vec3::Zero()});
   for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
@@ -67,7 +69,7 @@ void PlantNode::emit(const node::StepContext& ctx, node::Outbox& out) {
   const auto k = static_cast<long long>(ctx.step);
   plant_->obstacle_truth(ctx.t_s, truth_);
   for (std::size_t i : peer_obstacles_) truth_[i] = peer_truth_[i];
-  if (k != steps_ && k % div_.perception == 0) {
+  if (k != steps_ && k % div_.perception == 0 && publishes_truth_) {
     msg::ObstacleTruth ot{};
     for (std::size_t i = 0; i < truth_.size(); ++i) {
       if (s_->obstacles[i].vehicle_id) continue;  // another vehicle: its own VehicleState

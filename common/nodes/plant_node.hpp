@@ -4,7 +4,8 @@
 // RotorCommand delivered for step k, observes the truth (metrics at every plant step), and
 // integrates to k + 1. The mission (NavigationGoal) goes out once, before the run. In a
 // multi-vehicle flight (docs/multi_vehicle.md) the other vehicles' VehicleState of step k is
-// their truth for the metrics; their ObstacleTruth is theirs to publish, not this plant's.
+// their truth for the metrics. The first vehicle's plant publishes the shared obstacles'
+// ObstacleTruth for every vehicle's perception.
 #include <functional>
 #include <optional>
 #include <vector>
@@ -47,6 +48,7 @@ class PlantNode : public node::Node {
   long long steps_ = 0;
   std::vector<ObstacleSample> truth_;         // of the step emitted last
   std::vector<std::size_t> peer_obstacles_;   // the scenario indices of the other vehicles
+  bool publishes_truth_ = true;               // of the shared obstacles: the first vehicle's
   std::vector<ObstacleSample> peer_truth_;    // per obstacle: the newest of the other vehicles
   std::vector<ObstacleTruth> metrics_truth_;  // kept: no allocation per step
   bool sensing_ = false;                      // SensorReadings for the state estimator

@@ -34,10 +34,11 @@
            (random ports), with which unicast discovery cannot work. -->
       <ParticipantIndex>auto</ParticipantIndex>
       <!-- One index (two ports) per process. The peer below is probed on the discovery ports
-           of indices 0..19 (checked in a trace: 7410, 7412, ... 7448), so this must stay above
-           the number of DDS processes on the machine, Fast DDS ones included (they take
-           indices from the same port range). -->
-      <MaxAutoParticipantIndex>20</MaxAutoParticipantIndex>
+           of indices 0..N-1 (checked in a trace with N = 20: 7410, 7412, ... 7448), so this
+           must stay above the number of DDS processes on the machine, Fast DDS ones included
+           (they take indices from the same port range): 100 covers a flight of 16 vehicles,
+           five services each, with its tools (docs/multi_vehicle.md). -->
+      <MaxAutoParticipantIndex>100</MaxAutoParticipantIndex>
       <Peers>
         <Peer address="127.0.0.1"/>
       </Peers>

@@ -30,9 +30,10 @@
           <address>127.0.0.1</address>
         </interfaceWhiteList>
         <!-- Initial peers are probed on the unicast ports of participant ids 0..N-1; the default
-             N=4 is too few for six services plus tools. This element belongs to the transport
-             descriptor (not to <builtin>) in the 2.9 schema. -->
-        <maxInitialPeersRange>16</maxInitialPeersRange>
+             N=4 is too few for six services plus tools, and 100 covers a flight of 16
+             vehicles, five services each, with its tools (docs/multi_vehicle.md). This element
+             belongs to the transport descriptor (not to <builtin>) in the 2.9 schema. -->
+        <maxInitialPeersRange>100</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
 

@@ -9,10 +9,14 @@ namespace blf::svc {
 
 Ports::Ports(Service& s, const node::NodeSpec& spec) {
   for (const node::InputSpec& in : spec.inputs) {
-    const std::size_t instances = in.per_obstacle ? s.scenario().obstacles.size() : 1;
+    const std::size_t instances = node::input_instances(in, s.scenario());
+    // From other vehicles: their states, and the shared obstacles' truth (the first vehicle's
+    // plant publishes it for all; docs/multi_vehicle.md).
+    const bool ahead = s.scenario().vehicles.size() > 1 &&
+                       (in.other_vehicles || in.topic == bus::TopicId::kObstacleTruth);
     bus::with_topic_type(in.topic, [&](const auto* type) {
       using T = std::remove_cv_t<std::remove_pointer_t<decltype(type)>>;
-      inputs.push_back(std::make_unique<TypedInputPort<T>>(s, in, instances));
+      inputs.push_back(std::make_unique<TypedInputPort<T>>(s, in, instances, ahead));
     });
   }
   for (bus::TopicId out : spec.outputs) {
@@ -70,18 +74,34 @@ void Executor::publish(const node::StepContext& ctx) {
 void Executor::start() {
   const Topology& topo = Topology::standard();
   const std::vector<std::string>& running = s_.expected();
-  const bool no_obstacles = s_.scenario().obstacles.empty();
+  const Scenario& sc = s_.scenario();
+  const auto other_vehicles = static_cast<int>(
+      std::count_if(sc.obstacles.begin(), sc.obstacles.end(),
+                    [](const ObstacleConfig& o) { return o.vehicle_id.has_value(); }));
+  // No ObstacleTruth without a shared obstacle, no ObstacleTrack without any obstacle.
+  const bool no_truth = static_cast<int>(sc.obstacles.size()) == other_vehicles;
+  const bool no_tracks = sc.obstacles.empty();
+  const int vehicles = sc.vehicles.empty() ? 1 : static_cast<int>(sc.vehicles.size());
   const int rec = s_.recorder_readers();
   auto writer_running = [&](bus::TopicId t) {
     const TopicDecl* d = topo.topic(bus::topic_name(t));
     return d->writer == "*" ||
            std::find(running.begin(), running.end(), d->writer) != running.end();
   };
+  // Every vehicle's readers of a topic match every vehicle's writer (the key tells them apart
+  // at the reader, docs/multi_vehicle.md): its readers and its peers= readers, per vehicle.
   auto readers_needed = [&](bus::TopicId t) {
-    return topo.readers_among(bus::topic_name(t), running) + rec;
+    int peers = 0;
+    if (vehicles > 1) {
+      for (const std::string& n : topo.topic(bus::topic_name(t))->peers) {
+        peers += std::find(running.begin(), running.end(), n) != running.end() ? 1 : 0;
+      }
+    }
+    return vehicles * (topo.readers_among(bus::topic_name(t), running) + peers) + rec;
   };
-  auto keyed_per_obstacle = [](bus::TopicId t) {
-    return t == bus::TopicId::kObstacleTruth || t == bus::TopicId::kObstacleTrack;
+  auto skipped = [&](bus::TopicId t) {
+    return (t == bus::TopicId::kObstacleTruth && no_truth) ||
+           (t == bus::TopicId::kObstacleTrack && no_tracks);
   };
   if (is_clock()) {  // the mission goes out first: a controller is ready only once it has it
     node_.mission(context(0, 0.0), links_.outbox());
@@ -120,6 +140,9 @@ void Executor::start() {
           while (status->take(st)) {
             const char* n = topo.name_of(st.service);
             if (!ready.count(n)) continue;
+            // Another vehicle's services are not this one's (a tool serves every vehicle).
+            const NodeDecl* from = topo.node(st.service);
+            if (st.vehicle_id != s_.vehicle_id() && from->role != topology::Role::kTool) continue;
             if (st.scenario_digest != s_.scenario_digest()) {
               other_scenario[n] = true;
               continue;
@@ -136,12 +159,12 @@ void Executor::start() {
     std::string names;
     auto add = [&](const std::string& n) { names += (names.empty() ? "" : ", ") + n; };
     for (const auto& in : ports_.inputs) {
-      if (no_obstacles && keyed_per_obstacle(in->spec().topic)) continue;
+      if (skipped(in->spec().topic)) continue;
       if (writer_running(in->spec().topic) && in->matched_writers() < 1)
         add(std::string(bus::topic_name(in->spec().topic)) + " (no writer)");
     }
     for (const auto& out : ports_.outputs) {
-      if (no_obstacles && keyed_per_obstacle(out->topic())) continue;
+      if (skipped(out->topic())) continue;
       const int need = readers_needed(out->topic());
       if (out->matched_readers() < need) {
         add(std::string(bus::topic_name(out->topic())) + " (" +

@@ -2,6 +2,7 @@
 // A node's inputs and outputs on the bus: one reader or writer per declared topic, type-erased
 // so that the executors (executor.hpp) handle every node alike. Samples go from a reader into
 // the node's fault links (node/node_links.hpp); outputs go from its outbox to the writers.
+#include <deque>
 #include <memory>
 #include <stdexcept>
 #include <vector>
@@ -74,18 +75,26 @@ class InputPort {
 template <class T>
 class TypedInputPort : public InputPort {
  public:
-  TypedInputPort(Service& s, const node::InputSpec& spec, std::size_t instances)
-      : InputPort(spec, instances), r_(s.reader<T>()) {}
+  // `ahead`: lockstep, its writers are other vehicles' (docs/multi_vehicle.md), which may be up to
+  // a perception period ahead of this node: a sample of a later step is kept for that step, not
+  // refused as a forgery.
+  TypedInputPort(Service& s, const node::InputSpec& spec, std::size_t instances, bool ahead)
+      : InputPort(spec, instances), r_(s.reader<T>()), ahead_(ahead) {}
   int matched_writers() const override { return r_->matched_writers(); }
   bool wait(std::chrono::nanoseconds timeout) override { return r_->wait(timeout); }
   bool take_one(node::NodeLinks& links, std::int64_t now_ns, bool lockstep,
                 long long step) override {
     T m;
-    if (!r_->take(m)) return false;
+    if (!from_backlog(m, step) && !r_->take(m)) return false;
     last_accepted_ = false;
     if constexpr (requires { m.stamp.sim_step; }) {
       const long instance = links.instance(m);
       if (instance < 0) return true;  // an obstacle this scenario does not have
+      if (ahead_ && lockstep && static_cast<long long>(m.stamp.sim_step) > step &&
+          backlog_.size() < kMaxBacklog) {
+        backlog_.push_back(m);  // for its own step
+        return true;
+      }
       // `step`: the step being assembled (lockstep), or the latest the run can be at (real
       // time; -1: unknown, node/input_check.hpp).
       const long long newest = lockstep ? step : -1;
@@ -96,8 +105,9 @@ class TypedInputPort : public InputPort {
       links.push(m, now_ns, lockstep);
       last_accepted_ = true;
     } else {
-      // Refused (counted): not the mission; the caller waits on for the writer's own.
-      if (links.accept(m) != node::Rejection::kNone) return false;
+      // Another vehicle's mission is not this one's; refused (counted): not the mission. The
+      // caller waits on for its own writer's.
+      if (links.instance(m) < 0 || links.accept(m) != node::Rejection::kNone) return false;
       links.give_mission(m);
       received_mission();
       last_accepted_ = true;
@@ -106,7 +116,24 @@ class TypedInputPort : public InputPort {
   }
 
  private:
+  // A kept sample of `step` or earlier, in the order they came (any writer may be the ahead one).
+  bool from_backlog(T& m, long long step) {
+    if constexpr (requires { m.stamp.sim_step; }) {
+      for (auto it = backlog_.begin(); it != backlog_.end(); ++it) {
+        if (static_cast<long long>(it->stamp.sim_step) <= step) {
+          m = *it;
+          backlog_.erase(it);
+          return true;
+        }
+      }
+    }
+    return false;
+  }
+  // 16 vehicles a perception period (20 steps) ahead, with room: beyond it, refused.
+  static constexpr std::size_t kMaxBacklog = 4096;
   std::unique_ptr<bus::Reader<T>> r_;
+  bool ahead_;
+  std::deque<T> backlog_;
 };
 
 class OutputPort {

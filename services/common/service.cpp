@@ -7,6 +7,7 @@
 #include "node/flight.hpp"
 #include "outputs.hpp"
 #include "runtime/loop_stats.hpp"
+#include "scenario/vehicles.hpp"
 
 namespace blf::svc {
 
@@ -22,15 +23,16 @@ std::uint64_t scenario_digest(const std::string& text, const std::vector<std::st
 
 void EventCounters::on_event(const bus::Event& e) {
   if (e.kind == bus::EventKind::kMatched) {
-    // A reader's topic has one writer in the topology (or many: writer=*). A second one is
-    // another process on the domain: without DDS-Security only the input checks stand between
-    // its samples and the node, so say who it is.
+    // A reader's topic has one writer per vehicle in the topology (or many: writer=*). One more
+    // is another process on the domain: without DDS-Security only the input checks stand
+    // between its samples and the node, so say who it is.
     const TopicDecl* d = Topology::standard().topic(e.topic);
-    if (d != nullptr && d->writer != "*" && e.matched_now > 1 && !e.remote_writer_guid.empty()) {
+    if (d != nullptr && d->writer != "*" && e.matched_now > writers_ &&
+        !e.remote_writer_guid.empty()) {
       std::lock_guard lock(mu_);
       unexpected_[e.topic].push_back(e.remote_writer_guid);
       spdlog::warn(
-          "a second writer on {}: GUID {} ({} matched; the topology has one, {}); its "
+          "a second writer on {}: GUID {} ({} matched; the topology has one per vehicle, {}); its "
           "samples still go through the input checks",
           e.topic, e.remote_writer_guid, e.matched_now, d->writer);
     }
@@ -133,10 +135,23 @@ Service::Service(const std::string& node_name, int argc, char** argv,
     }
     scenario_ = load_scenario(scenario_file, overrides);
     for (const std::string& w : scenario_.warnings) spdlog::warn("{}: {}", scenario_file, w);
-    if (!scenario_.vehicles.empty()) {
-      throw ServiceError(
-          "vehicles: a multi-vehicle flight flies in one process for now (blf_inprocess; "
-          "docs/multi_vehicle.md); the services fly one vehicle");
+    if (!scenario_.vehicles.empty() && !validate_only) {
+      // A multi-vehicle flight (docs/multi_vehicle.md): a flight node flies the vehicle its
+      // --vehicle-id names; a tool (the recorder) takes the first one's timing.
+      const auto& vs = scenario_.vehicles;
+      const auto it = std::find_if(vs.begin(), vs.end(), [&](const VehicleEntry& v) {
+        return static_cast<std::uint32_t>(v.id) == vehicle_id_;
+      });
+      const NodeDecl* me = topo.node(name_);
+      if (it == vs.end() && me != nullptr && me->role != topology::Role::kTool) {
+        std::string ids;
+        for (const VehicleEntry& v : vs) ids += (ids.empty() ? "" : ", ") + std::to_string(v.id);
+        throw ServiceError("--vehicle-id " + std::to_string(vehicle_id_) +
+                           ": not in the scenario's vehicles: (" + ids + ")");
+      }
+      scenario_ = vehicle_scenario(scenario_,
+                                   it == vs.end() ? 0 : static_cast<std::size_t>(it - vs.begin()));
+      if (it == vs.end()) vehicle_id_ = scenario_.vehicle_id;
     }
     if (expect.empty()) {
       expected_ = node::flight_nodes(topo, scenario_);
@@ -171,7 +186,14 @@ Service::Service(const std::string& node_name, int argc, char** argv,
         flight += (flight.empty() ? "" : ",") + n;
       }
       std::printf("flight: %s\n", flight.c_str());  // the launcher reads this line
-      return;                                       // not runnable, exit code 0
+      if (!scenario_.vehicles.empty()) {            // and this one: one set of services per vehicle
+        std::string ids;
+        for (const VehicleEntry& v : scenario_.vehicles) {
+          ids += (ids.empty() ? "" : ",") + std::to_string(v.id);
+        }
+        std::printf("vehicles: %s\n", ids.c_str());
+      }
+      return;  // not runnable, exit code 0
     }
     if (vendor.empty()) {
       vendor_ = bus::default_vendor();
@@ -189,7 +211,8 @@ Service::Service(const std::string& node_name, int argc, char** argv,
     }
     out_dir_ = out;
     std::filesystem::create_directories(out_dir_);
-    events_ = std::make_unique<EventCounters>(name());
+    events_ = std::make_unique<EventCounters>(
+        name(), std::max<int>(1, static_cast<int>(scenario_.vehicles.size())));
     participant_ = bus::make_participant(vendor_, {domain_id_, name(), {}},
                                          [this](const bus::Event& e) { events_->on_event(e); });
     status_writer_ = writer<msg::ServiceStatus>();
@@ -280,7 +303,7 @@ bool Service::plant_finished() {
   while (status_reader_->take(st)) {
     const NodeDecl* from = Topology::standard().node(st.service);
     if (from != nullptr && from->role == topology::Role::kClock &&
-        st.scenario_digest == scenario_digest_ &&
+        st.scenario_digest == scenario_digest_ && st.vehicle_id == vehicle_id_ &&
         (st.state == static_cast<std::uint8_t>(ServiceState::kFinished) ||
          st.state == static_cast<std::uint8_t>(ServiceState::kFailed))) {
       plant_finished_ = true;

@@ -48,16 +48,19 @@ class ServiceError : public std::runtime_error {
 // Counts middleware events per (kind, topic) and logs them at most once per second each.
 class EventCounters {
  public:
-  explicit EventCounters(std::string service) : service_(std::move(service)) {}
+  // `writers`: the writers a topic has, one per vehicle of the flight (docs/multi_vehicle.md).
+  explicit EventCounters(std::string service, int writers = 1)
+      : service_(std::move(service)), writers_(writers) {}
   void on_event(const bus::Event& e);
   nlohmann::json to_json() const;
   long count(bus::EventKind kind) const;
-  // The GUIDs of writers beyond the one the topology gives a topic (idl/blf_msgs.idl), per
-  // topic: another process writes it (docs/faults.md, Validated inputs).
+  // The GUIDs of writers beyond the one the topology gives a topic (idl/blf_msgs.idl) per
+  // vehicle, per topic: another process writes it (docs/faults.md, Validated inputs).
   nlohmann::json unexpected_writers() const;
 
  private:
   std::string service_;
+  int writers_;
   mutable std::mutex mu_;
   std::map<std::string, std::vector<std::string>> unexpected_;
   struct Entry {

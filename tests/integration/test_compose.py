@@ -40,6 +40,21 @@ class Compose(unittest.TestCase):
         self.assertEqual(set(doc["services"]), set(SERVICES) | {"state_estimator"})
         self.assertNotIn("state_estimator", yaml.safe_load(generate())["services"])
 
+    def test_one_set_of_services_per_vehicle_and_the_recorder_once(self):
+        doc = yaml.safe_load(generate("--vehicles", "1,3,5,7", "--record"))
+        want = [f"{n}_v{v}" for v in (1, 3, 5, 7) for n in SERVICES] + ["recorder_v1"]
+        self.assertEqual(sorted(doc["services"]), sorted(want))
+        cmd = doc["services"]["mixer_v5"]["command"]
+        self.assertEqual(cmd[cmd.index("--vehicle-id") + 1], "5")
+        self.assertEqual(cmd[cmd.index("--out") + 1], "/out/v5")
+        self.assertEqual(list(yaml.safe_load(generate("--vehicles", "1-8"))["services"])[-1],
+                         "mixer_v8")
+        for bad in ("1", "1,1", "a-3", "1-17"):
+            r = subprocess.run([sys.executable, str(ROOT / "deploy" / "compose.py"),
+                                "--vehicles", bad], capture_output=True, text=True)
+            self.assertEqual(r.returncode, 2, bad)
+            self.assertIn("--vehicles", r.stderr)
+
     @unittest.skipIf(shutil.which("docker-compose") is None, "docker-compose not installed")
     def test_docker_compose_accepts_it(self):
         with tempfile.NamedTemporaryFile("w", suffix=".yaml") as f:

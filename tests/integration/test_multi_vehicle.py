@@ -1,0 +1,101 @@
+"""Many vehicles on DDS (docs/multi_vehicle.md): deploy/launch.sh reads the vehicles from the
+scenario and starts the five services once per vehicle, all on one domain; every vehicle's
+flight in lockstep equals the in-process one bit for bit, on Fast DDS, Cyclone DDS and mixed."""
+import json
+import pathlib
+import re
+import subprocess
+import sys
+import tempfile
+import unittest
+
+from blf_testing import BIN, ROOT, alive, dds_env, fresh_domain, inprocess_reference, rows
+
+SCENARIO = ROOT / "deploy" / "scenarios" / "circle_swap_4.yaml"
+SETS = ["duration_s=12"]  # they meet at 2-5 s and settle by 9 s: enough to compare bits
+DEPLOYMENTS = {
+    "fastdds": ["--vendor", "fastdds"],
+    "cyclonedds": ["--vendor", "cyclonedds"],
+    "mixed": ["--vendor", "fastdds", "--vendor-of", "plant_sim=cyclonedds",
+              "--vendor-of", "perception=cyclonedds"],
+}
+
+
+class LockstepFleet(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="blf_fleet_")
+        cls.ref = inprocess_reference(SCENARIO, pathlib.Path(cls.tmp.name) / "inprocess", *SETS)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def fly(self, deployment):
+        out = pathlib.Path(self.tmp.name) / deployment
+        cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"), str(SCENARIO), "--out",
+               str(out), "--domain", str(fresh_domain()), "--bin-dir", str(BIN), "--quiet",
+               *DEPLOYMENTS[deployment]]
+        for kv in SETS:
+            cmd += ["--set", kv]
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=400)
+        log = r.stdout + r.stderr
+        self.assertEqual(r.returncode, 0, log)
+        pids = [int(p) for p in re.findall(r"\(pid (\d+),", log)]
+        self.assertEqual(len(pids), 20, log)  # five services for each of four vehicles
+        for pid in pids:
+            self.assertFalse(alive(pid), f"pid {pid} left running\n{log}")
+        fleet = json.loads((out / "metrics.json").read_text())
+        self.assertEqual(sorted(fleet["vehicles"]), ["1", "3", "5", "7"])
+        self.assertEqual(len(fleet["pairs"]), 6)
+        self.assertEqual(fleet["pair_violation_steps"], 0)
+        for p in fleet["pairs"]:
+            self.assertGreater(p["min_distance_m"], p["safety_radius_m"], p)
+        for vid, v in fleet["vehicles"].items():
+            self.assertFalse(v["diverged"], (vid, v))
+            self.assertEqual(v["safety_violations"], 0, vid)
+            # Bitwise: every column the plant writes, at every row, as the in-process flight.
+            got = rows(out / f"v{vid}" / "trajectory.csv")
+            want = rows(self.ref / f"trajectory_v{vid}.csv")
+            cols = list(got[0].keys())
+            self.assertEqual(len(got), len(want))
+            differ = sum(1 for a, b in zip(got, want) if [a[c] for c in cols] != [b[c] for c in cols])
+            self.assertEqual(differ, 0, f"vehicle {vid}: {differ} rows differ from in-process")
+
+    def test_fastdds(self):
+        self.fly("fastdds")
+
+    def test_cyclonedds(self):
+        self.fly("cyclonedds")
+
+    def test_mixed(self):
+        self.fly("mixed")
+
+
+class FleetServices(unittest.TestCase):
+    def test_a_service_flies_a_vehicle_of_the_scenario(self):
+        r = subprocess.run([str(BIN / "plant_sim"), "--scenario", str(SCENARIO), "--vehicle-id",
+                            "2", "--domain", str(fresh_domain())],
+                           capture_output=True, text=True, timeout=30, env=dds_env())
+        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+        self.assertIn("--vehicle-id 2: not in the scenario's vehicles: (1, 3, 5, 7)",
+                      r.stdout + r.stderr)
+
+    def test_security_lets_the_peers_readers_read_the_others(self):
+        sys.path.insert(0, str(ROOT / "deploy"))
+        import security_policy
+        grants = security_policy.enclaves()
+        for node in ("perception", "plant_sim"):  # peers= of VehicleState (idl/blf_msgs.idl)
+            self.assertIn("VehicleState", grants[node][1], node)
+        self.assertNotIn("VehicleState", grants["mixer"][1])
+        self.assertEqual(grants["perception"][0].count("VehicleState"), 0)  # reads, not writes
+
+    def test_validate_names_the_vehicles(self):
+        r = subprocess.run([str(BIN / "plant_sim"), "--scenario", str(SCENARIO), "--validate"],
+                           capture_output=True, text=True, timeout=30, env=dds_env())
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("vehicles: 1,3,5,7", r.stdout)
+
+
+if __name__ == "__main__":
+    unittest.main()
