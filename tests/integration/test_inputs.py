@@ -155,12 +155,15 @@ class BitFlips(RogueWriters):
                          "ObstacleTruth", "ObstacleTrack"} <= refused, m["rejected_samples"])
 
     def test_lockstep_flight_ends_and_no_service_crashes(self):
-        m, out, log = self.fly("lockstep", "fastdds", "--set", "duration_s=3",
+        # 8 s, not 3: a lockstep flight of 3 s ends about 1 s after the start, and under load
+        # a rogue's writer was once matched by attitude_control only after that (seen
+        # 2026-12-22: no AttitudeSetpoint refused).
+        m, out, log = self.fly("lockstep", "fastdds", "--set", "duration_s=8",
                                "--input-timeout", "10", expect_rc=(0, 1),
                                rogues=[(t, "bitflip") for t in BITFLIP_TOPICS])
         self.check_survived(m, out)
         if not m["diverged"]:
-            self.assertAlmostEqual(m["duration_s"], 3.0, delta=0.01)
+            self.assertAlmostEqual(m["duration_s"], 8.0, delta=0.01)
 
     def test_realtime_flight_ends_and_no_service_crashes(self):
         m, out, log = self.fly("realtime", "cyclonedds", "--set", "duration_s=3",

@@ -37,6 +37,7 @@ from blf_testing import BIN, ROOT  # noqa: E402
 NFQ_DELAY = os.environ.get("BLF_NFQ_DELAY") or str(ROOT / "build" / "tests" / "nfq_delay")
 SERVICES = ["plant_sim", "perception", "position_control", "attitude_control", "mixer"]
 SUBNET = "10.231.0"
+HOSTS_SUBNET = "10.232.0"
 NS_PREFIX = ("blfa", "blfb")
 VETH_PREFIX = ("bva", "bvb")
 PR_SET_PDEATHSIG = 1
@@ -98,7 +99,7 @@ def remove_stale_namespaces():
     r = _run(["ip", "netns", "list"], check=False)
     for line in r.stdout.splitlines():
         name = line.split()[0] if line.split() else ""
-        m = re.fullmatch(r"(blfa|blfb)(\d+)", name)
+        m = re.fullmatch(r"(blfa|blfb|blfh[a-z]|blfbr)(\d+)", name)
         if m and not _alive(int(m.group(2))):
             _run(["ip", "netns", "del", name], check=False)
 
@@ -281,16 +282,18 @@ class NetnsPair:
 
     # ---- DDS --------------------------------------------------------------------------------
     def write_dds_configs(self):
-        """One Cyclone and one Fast DDS config per side, pinned to that side's veth address."""
-        peers = (self.ip["a"], self.ip["b"])
+        """One Cyclone and one Fast DDS config per side, pinned to that side's veth address,
+        with every side's address as a unicast peer."""
+        peers = [self.ip[side] for side in self.ns]
+        cyc_peers = "\n".join(f'        <Peer address="{ip}"/>' for ip in peers)
+        fast_peers = "\n".join(f"            <locator><udpv4><address>{ip}</address></udpv4>"
+                               "</locator>" for ip in peers)
         self.env_files = {}
-        for side in ("a", "b"):
+        for side in self.ns:
             cyc = self.workdir / f"cyclonedds_{side}.xml"
-            cyc.write_text(CYCLONE_TEMPLATE.format(iface=self.veth[side], peer0=peers[0],
-                                                   peer1=peers[1]))
+            cyc.write_text(CYCLONE_TEMPLATE.format(iface=self.veth[side], peers=cyc_peers))
             fast = self.workdir / f"fastdds_{side}.xml"
-            fast.write_text(FASTDDS_TEMPLATE.format(ip=self.ip[side], peer0=peers[0],
-                                                    peer1=peers[1]))
+            fast.write_text(FASTDDS_TEMPLATE.format(ip=self.ip[side], peers=fast_peers))
             self.env_files[side] = (cyc, fast)
 
     def dds_env(self, side):
@@ -320,6 +323,85 @@ class NetnsPair:
         rule = ["OUTPUT", "-o", self.veth[side], *match, "-j", "NFQUEUE", "--queue-num", str(queue)]
         self.iptables(side, *rule)
         return NfqDelay(self, side, rule, proc, stats)
+
+
+class NetnsHosts(NetnsPair):
+    """Several namespaces ('a', 'b', 'c', ...: "hosts"), each joined by a veth pair to a bridge
+    in one more namespace (the "switch"), all on one /24; use as a context manager. As
+    NetnsPair otherwise: each host has only lo and its veth end and no route off the subnet, the
+    switch has no address, and everything is removed on close.
+
+        host a  veth .1 ---+
+        host b  veth .2 ---+--- bridge (namespace blfbr<pid>)
+        host c  veth .3 ---+
+    """
+
+    def __init__(self, workdir, sides=("a", "b", "c")):
+        check_prerequisites()
+        pid = os.getpid()
+        self.workdir = pathlib.Path(workdir)
+        self.ns = {side: f"blfh{side}{pid}" for side in sides}
+        self.veth = {side: f"bvh{side}{pid}" for side in sides}
+        self.port = {side: f"bvp{side}{pid}" for side in sides}  # the switch's end
+        self.ip = {side: f"{HOSTS_SUBNET}.{k + 1}" for k, side in enumerate(sides)}
+        self.switch = f"blfbr{pid}"
+        self.procs, self.rules, self.created = [], [], []
+        self.closed = False
+
+    def _create(self):
+        remove_stale_namespaces()
+        for ns in [self.switch, *self.ns.values()]:
+            r = _run(["ip", "netns", "add", ns], check=False)
+            if r.returncode != 0:
+                raise NetnsUnavailable(f"ip netns add {ns} failed: {r.stderr.strip()}")
+            self.created.append(ns)
+        sw = ["ip", "netns", "exec", self.switch]
+        _run([*sw, "ip", "link", "add", "br0", "type", "bridge"])
+        _run([*sw, "ip", "link", "set", "br0", "up"])
+        for side in self.ns:
+            _run(["ip", "link", "add", self.veth[side], "netns", self.ns[side], "type", "veth",
+                  "peer", "name", self.port[side], "netns", self.switch])
+            _run([*sw, "ip", "link", "set", self.port[side], "master", "br0"])
+            _run([*sw, "ip", "link", "set", self.port[side], "up"])
+            self.ns_run(side, ["ip", "link", "set", "lo", "up"])
+            self.ns_run(side, ["ip", "addr", "add", f"{self.ip[side]}/24", "dev", self.veth[side]])
+            self.ns_run(side, ["ip", "link", "set", self.veth[side], "up"])
+        self.write_dds_configs()
+        for side in self.ns:  # isolation, as NetnsPair checks it
+            links = sorted(line.split(":")[1].strip().split("@")[0] for line in
+                           self.ns_run(side, ["ip", "-o", "link", "show"]).stdout.splitlines())
+            routes = [r.strip() for r in
+                      self.ns_run(side, ["ip", "-4", "route", "show"]).stdout.split("\n")
+                      if r.strip()]
+            if links != sorted(["lo", self.veth[side]]) or len(routes) != 1 or \
+                    not routes[0].startswith(f"{HOSTS_SUBNET}.0/24 dev {self.veth[side]}"):
+                raise RuntimeError(f"{self.ns[side]} is not isolated: links {links}, "
+                                   f"routes {routes}")
+        deadline = time.monotonic() + 5
+        for side in self.ns:
+            while "state UP" not in self.ns_run(side, ["ip", "-o", "link", "show", "dev",
+                                                       self.veth[side]]).stdout:
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"{self.veth[side]} in {self.ns[side]} did not come up")
+                time.sleep(0.02)
+
+    def cut(self, side):
+        """Cuts host `side` off the switch (its port down): nothing passes either way."""
+        _run(["ip", "netns", "exec", self.switch, "ip", "link", "set", self.port[side], "down"])
+
+    def reconnect(self, side):
+        _run(["ip", "netns", "exec", self.switch, "ip", "link", "set", self.port[side], "up"])
+
+    def packets(self):
+        """{namespace/interface: packets received + sent} of every interface of this harness."""
+        out = {}
+        for ns in self.created:
+            links = json.loads(_run(["ip", "netns", "exec", ns, "ip", "-j", "-s", "link",
+                                     "show"]).stdout)
+            for link in links:
+                st = link["stats64"]
+                out[f"{ns}/{link['ifname']}"] = st["rx"]["packets"] + st["tx"]["packets"]
+        return out
 
 
 class NfqDelay:
@@ -359,10 +441,9 @@ CYCLONE_TEMPLATE = """<?xml version="1.0" encoding="UTF-8"?>
     </General>
     <Discovery>
       <ParticipantIndex>auto</ParticipantIndex>
-      <MaxAutoParticipantIndex>20</MaxAutoParticipantIndex>
+      <MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>
       <Peers>
-        <Peer address="{peer0}"/>
-        <Peer address="{peer1}"/>
+{peers}
       </Peers>
       <SPDPInterval>1s</SPDPInterval>
     </Discovery>
@@ -386,7 +467,7 @@ FASTDDS_TEMPLATE = """<?xml version="1.0" encoding="UTF-8"?>
         <interfaceWhiteList>
           <address>{ip}</address>
         </interfaceWhiteList>
-        <maxInitialPeersRange>16</maxInitialPeersRange>
+        <maxInitialPeersRange>40</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="blf_veth" is_default_profile="true">
@@ -400,8 +481,7 @@ FASTDDS_TEMPLATE = """<?xml version="1.0" encoding="UTF-8"?>
             <locator><udpv4><address>{ip}</address></udpv4></locator>
           </metatrafficUnicastLocatorList>
           <initialPeersList>
-            <locator><udpv4><address>{peer0}</address></udpv4></locator>
-            <locator><udpv4><address>{peer1}</address></udpv4></locator>
+{peers}
           </initialPeersList>
         </builtin>
         <defaultUnicastLocatorList>
@@ -525,3 +605,56 @@ def udp_probe(pair, count, period_ms=1.0, port=47001, idle_s=1.0):
             recv.kill()
             recv.wait()
     return json.loads(data)
+
+
+# ---- a fleet across hosts -------------------------------------------------------------------
+def fly_fleet(hosts, out, scenario, *, domain, placement, vendors, sets=(), mode="lockstep",
+              timeout=120.0, during=None):
+    """Flies a multi-vehicle scenario (docs/multi_vehicle.md) with each vehicle's five services
+    started in its host's namespace (placement: vehicle id -> side; vendors: vehicle id ->
+    {service: vendor}), as deploy/launch.py would: --vehicle-id, one <out>/v<ID> per vehicle.
+    `during(elapsed_s)` is called every 50 ms while the flight runs (to cut a link). Returns
+    ({vehicle id: plant exit code}, failures)."""
+    out = pathlib.Path(out)
+    procs = {}
+    for vid, side in placement.items():
+        vout = out / f"v{vid}"
+        (vout / "ready").mkdir(parents=True, exist_ok=True)
+        for name in SERVICES:
+            argv = [BIN / name, "--scenario", scenario, "--mode", mode, "--out", vout,
+                    "--domain", domain, "--vendor", vendors[vid][name], "--vehicle-id", vid,
+                    "--input-timeout", "20"]
+            for s in sets:
+                argv += ["--set", s]
+            procs[(vid, name)] = hosts.start(f"{name}_v{vid}", side, argv, vout / f"{name}.log",
+                                             env=hosts.dds_env(side))
+    failures = []
+    t0 = time.monotonic()
+    plants = {vid: procs[(vid, "plant_sim")].popen for vid in placement}
+    while any(p.poll() is None for p in plants.values()) and time.monotonic() - t0 < timeout:
+        dead = [p for p in procs.values() if p.popen.poll() not in (None, 0)]
+        if dead:
+            failures += [f"{p.name} ({p.side}, pid {p.pid}) exited with {p.popen.returncode}:\n"
+                         f"{p.tail()}" for p in dead]
+            break
+        if during is not None:
+            during(time.monotonic() - t0)
+        time.sleep(0.05)
+    if any(p.poll() is None for p in plants.values()) and not failures:
+        failures.append(f"the plants did not finish within {timeout:g} s")
+    grace = time.monotonic() + 5
+    while time.monotonic() < grace and any(p.popen.poll() is None for p in procs.values()):
+        time.sleep(0.05)
+    hosts.stop_all(list(procs.values()))
+    for p in procs.values():
+        if p.popen.returncode != 0 and not failures:
+            failures.append(f"{p.name} exited with {p.popen.returncode}:\n{p.tail()}")
+    return {vid: p.returncode for vid, p in plants.items()}, failures
+
+
+def rows_of(path, columns=None):
+    """A CSV file's rows: dicts, or with `columns` lists of those columns' text."""
+    import csv
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return rows if columns is None else [[r[c] for c in columns] for r in rows]

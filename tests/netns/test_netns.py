@@ -156,3 +156,96 @@ class PacketDelay(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class MultiHost(unittest.TestCase):
+    """Four vehicles on three hosts (namespaces joined through a bridge), one vendor per host and
+    one mixed host, in lockstep (docs/multi_vehicle.md): nfq_delay holds every UDP packet host a
+    sends by 1 ms, and host b is cut off the switch for 1.5 s mid-flight. Lockstep waits the cut
+    out (reliable QoS repairs what was lost), so every vehicle still flies bit for bit as
+    in-process; and no packet of the flight's DDS domain passes through the host's own network
+    stack."""
+
+    SCENARIO = ROOT / "deploy" / "scenarios" / "circle_swap_4.yaml"
+    SETS = ["duration_s=6"]
+
+    def test_four_vehicles_on_three_hosts_with_a_cut(self):
+        fast = {s: "fastdds" for s in nh.SERVICES}
+        cyc = {s: "cyclonedds" for s in nh.SERVICES}
+        mixed = dict(fast, plant_sim="cyclonedds", perception="cyclonedds")
+        placement = {1: "a", 3: "b", 5: "c", 7: "c"}
+        vendors = {1: fast, 3: cyc, 5: mixed, 7: mixed}
+        domain = nh.fresh_domain()
+        lo, hi = 7400 + 250 * domain, 7400 + 250 * domain + 249  # the domain's DDS ports
+        with tempfile.TemporaryDirectory(prefix="blf_hosts_") as tmp:
+            tmp = pathlib.Path(tmp)
+            ref = tmp / "inprocess"
+            subprocess.run([str(nh.BIN / "blf_inprocess"), str(self.SCENARIO), "--out", str(ref),
+                            *[a for kv in self.SETS for a in ("--set", kv)]],
+                           check=True, capture_output=True)
+            with HostCounter(lo, hi) as host, nh.NetnsHosts(tmp) as hosts:
+                nfq = hosts.delay("a", 1.0)
+                cut = {"done": False, "at": None}
+
+                def during(elapsed):
+                    if not cut["done"] and elapsed > 5.0 and cut["at"] is None:
+                        hosts.cut("b")
+                        cut["at"] = elapsed
+                    elif cut["at"] is not None and not cut["done"] and elapsed > cut["at"] + 1.5:
+                        hosts.reconnect("b")
+                        cut["done"] = True
+
+                codes, failures = nh.fly_fleet(hosts, tmp / "fleet", self.SCENARIO, domain=domain,
+                                               placement=placement, vendors=vendors,
+                                               sets=self.SETS, timeout=150.0, during=during)
+                stats = nfq.stop()
+                traffic = hosts.packets()
+            self.assertEqual(failures, [], "\n".join(failures))
+            self.assertEqual(codes, {1: 0, 3: 0, 5: 0, 7: 0})
+            self.assertTrue(cut["done"], "the flight ended before the cut")
+            self.assertGreater(stats["packets"], 1000)  # the delay acted on the flight
+            for vid in placement:
+                got = nh.rows_of(tmp / "fleet" / f"v{vid}" / "trajectory.csv")
+                want = nh.rows_of(ref / f"trajectory_v{vid}.csv", got[0].keys())
+                self.assertEqual(len(got), len(want), vid)
+                differ = sum(1 for a, b in zip(got, want) if list(a.values()) != b)
+                self.assertEqual(differ, 0, f"vehicle {vid}: {differ} rows differ")
+                m = __import__("json").loads((tmp / "fleet" / f"v{vid}" / "plant_metrics.json")
+                                             .read_text())
+                self.assertEqual(m["safety_violations"], 0, vid)
+            # Every host's veth carried the flight; the host itself saw none of its packets.
+            for side in placement.values():
+                self.assertGreater(traffic[f"{hosts.ns[side]}/{hosts.veth[side]}"], 1000, side)
+            self.assertEqual(host.packets(), 0, "DDS packets of the flight's domain on the host")
+            print(f"multi-host: cut host b at {cut['at']:.1f} s for 1.5 s; nfq_delay held "
+                  f"{stats['packets']} packets; per-host veth packets "
+                  f"{ {s: traffic[f'{hosts.ns[s]}/{hosts.veth[s]}'] for s in 'abc'} }")
+
+
+class HostCounter:
+    """iptables rules in the host's own namespace that count (and do nothing else) every UDP
+    packet to or from the DDS ports of one domain, on any interface: removed on exit."""
+
+    def __init__(self, lo, hi):
+        self.rules = [["INPUT", "-p", "udp", "--dport", f"{lo}:{hi}", "-j", "RETURN"],
+                      ["OUTPUT", "-p", "udp", "--dport", f"{lo}:{hi}", "-j", "RETURN"]]
+
+    def __enter__(self):
+        for r in self.rules:
+            subprocess.run(["iptables", "-I", *r], check=True, capture_output=True)
+        return self
+
+    def __exit__(self, *exc):
+        for r in self.rules:
+            subprocess.run(["iptables", "-D", *r], check=False, capture_output=True)
+        return False
+
+    def packets(self):
+        n = 0
+        for chain in ("INPUT", "OUTPUT"):
+            text = subprocess.run(["iptables", "-L", chain, "-v", "-x", "-n"], check=True,
+                                  capture_output=True, text=True).stdout
+            for line in text.splitlines():
+                if "RETURN" in line and "udp dpts:" in line:
+                    n += int(line.split()[0])
+        return n
