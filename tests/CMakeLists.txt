@@ -335,7 +335,9 @@ blf_python_tests(test_netns netns 60 ${BLF_NETNS_TESTS}
 # Each test has its own namespaces (named by PID), but one measures latency: not side by side.
 # Four vehicles on three hosts (docs/multi_vehicle.md): 20 services across a bridge.
 blf_python_tests(test_netns netns 240 MultiHost.test_four_vehicles_on_three_hosts_with_a_cut
+  HostCutOff.test_a_cut_off_vehicle_and_the_other_both_hold
   DIRECTORY netns ENVIRONMENT "BLF_NFQ_DELAY=${BLF_NFQ_DELAY}")
-foreach(t ${BLF_NETNS_TESTS} MultiHost.test_four_vehicles_on_three_hosts_with_a_cut)
+foreach(t ${BLF_NETNS_TESTS} MultiHost.test_four_vehicles_on_three_hosts_with_a_cut
+          HostCutOff.test_a_cut_off_vehicle_and_the_other_both_hold)
   set_tests_properties(netns.${t} PROPERTIES RESOURCE_LOCK blf_netns)
 endforeach()

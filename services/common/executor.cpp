@@ -1,6 +1,7 @@
 #include "common/executor.hpp"
 
 #include <cmath>
+#include <set>
 
 #include "node/inprocess_executor.hpp"
 #include "sim/report.hpp"
@@ -186,6 +187,37 @@ void Executor::start() {
                 });
   }
   s_.mark_ready();
+  if (is_clock() && !s_.lockstep() && vehicles > 1) {
+    // Real time: every vehicle's simulated time starts together, since a track's age compares
+    // the stamps of two plants. Each clock reports ready, then waits for the others' ready
+    // (docs/multi_vehicle.md); lockstep keeps them together by itself.
+    std::set<std::uint32_t> waiting;
+    for (const VehicleEntry& v : sc.vehicles) {
+      if (static_cast<std::uint32_t>(v.id) != s_.vehicle_id()) {
+        waiting.insert(static_cast<std::uint32_t>(v.id));
+      }
+    }
+    auto status = s_.reader<msg::ServiceStatus>();
+    s_.wait_for(
+        [&] {
+          msg::ServiceStatus st;
+          while (status->take(st)) {
+            const NodeDecl* from = topo.node(st.service);
+            if (from != nullptr && from->role == topology::Role::kClock &&
+                st.scenario_digest == s_.scenario_digest() &&
+                st.state >= static_cast<std::uint8_t>(ServiceState::kReady)) {
+              waiting.erase(st.vehicle_id);
+            }
+          }
+          return waiting.empty();
+        },
+        "the other vehicles' plants to be ready",
+        [&] {
+          std::string ids;
+          for (std::uint32_t v : waiting) ids += (ids.empty() ? "" : ", ") + std::to_string(v);
+          return "vehicles " + ids;
+        });
+  }
   if (is_clock()) s_.set_state(ServiceState::kRunning);
 }
 

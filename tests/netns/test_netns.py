@@ -5,6 +5,7 @@ iptables NFQUEUE rule in A hands every UDP packet leaving A's veth to nfq_delay,
 for the configured delay (or drops it). Real packets, real kernel, real DDS: nothing in the
 services knows. Needs root (CAP_NET_ADMIN): these tests fail, never skip, without it.
 """
+import json
 import pathlib
 import statistics
 import subprocess
@@ -249,3 +250,56 @@ class HostCounter:
                 if "RETURN" in line and "udp dpts:" in line:
                     n += int(line.split()[0])
         return n
+
+
+class HostCutOff(unittest.TestCase):
+    """Two vehicles head-on on two hosts in real time (docs/multi_vehicle.md): host b is cut off
+    the switch 1 s after vehicle 1's plant is ready (the flight's first second), for 2 s, before
+    they meet. Each vehicle's track of the other
+    then goes stale: past failsafe.position.track_hold_after_s (0.5 s) its radius grows and the
+    vehicle holds its position (track_hold), on both sides of the cut; once reconnected they
+    fly on, pass and arrive, with no violation."""
+
+    SCENARIO = ROOT / "deploy" / "scenarios" / "swap_head_on_2.yaml"
+
+    def test_a_cut_off_vehicle_and_the_other_both_hold(self):
+        fast = {s: "fastdds" for s in nh.SERVICES}
+        cyc = {s: "cyclonedds" for s in nh.SERVICES}
+        with tempfile.TemporaryDirectory(prefix="blf_cut_") as tmp:
+            tmp = pathlib.Path(tmp)
+            with nh.NetnsHosts(tmp, sides=("a", "b")) as hosts:
+                ready = tmp / "fleet" / "v1" / "ready" / "plant_sim"
+                cut = {"start": None, "at": None, "back": None}
+
+                def during(elapsed):
+                    if cut["start"] is None and ready.exists():
+                        cut["start"] = elapsed
+                    elif cut["start"] is not None and cut["at"] is None and \
+                            elapsed > cut["start"] + 1.0:
+                        hosts.cut("b")
+                        cut["at"] = elapsed
+                    elif cut["at"] is not None and cut["back"] is None and \
+                            elapsed > cut["at"] + 2.0:
+                        hosts.reconnect("b")
+                        cut["back"] = elapsed
+
+                codes, failures = nh.fly_fleet(
+                    hosts, tmp / "fleet", self.SCENARIO, domain=nh.fresh_domain(),
+                    placement={1: "a", 2: "b"}, vendors={1: fast, 2: cyc}, mode="realtime",
+                    sets=["duration_s=12"], timeout=90.0, during=during)
+            self.assertEqual(failures, [], "\n".join(failures))
+            self.assertEqual(codes, {1: 0, 2: 0})
+            self.assertIsNotNone(cut["back"], "the flight ended before the cut was over")
+            for vid in (1, 2):
+                v = tmp / "fleet" / f"v{vid}"
+                plant = json.loads((v / "plant_metrics.json").read_text())
+                pos = json.loads((v / "position_control.json").read_text())
+                self.assertEqual(plant["safety_violations"], 0, vid)
+                other = next(o for o in plant["obstacles"] if o["id"] >= 1000)
+                self.assertGreater(other["min_distance_m"], 0.6, (vid, other))
+                self.assertLess(plant["final_position_error_m"], 0.3, vid)
+                fs = pos["failsafe"]
+                self.assertGreaterEqual(fs["activations"], 1, (vid, fs))
+                self.assertIn("track_hold", json.dumps(fs), (vid, fs))
+                print(f"vehicle {vid}: closest {other['min_distance_m']:.2f} m, final error "
+                      f"{plant['final_position_error_m']:.3f} m, position failsafe {fs}")
