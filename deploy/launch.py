@@ -823,6 +823,10 @@ def fleet_metrics(fleet, rc):
 def fly_fleet(a, first, ids):
     """One launcher per vehicle (docs/multi_vehicle.md), on one domain; the first one also runs
     the status monitor, RouDi and the tools. A failure anywhere stops every vehicle."""
+    if a.kills or a.restarts or a.stops:
+        say("--kill, --restart and --stop are not supported with vehicles: yet "
+            "(docs/multi_vehicle.md)")
+        return 2
     fleet = []
     for k, vid in enumerate(ids):
         va = copy.copy(a)

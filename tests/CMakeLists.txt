@@ -173,6 +173,7 @@ blf_python_tests(test_multi_vehicle distributed 400
   LockstepFleet.test_fastdds LockstepFleet.test_cyclonedds LockstepFleet.test_mixed
   FleetServices.test_a_service_flies_a_vehicle_of_the_scenario
   FleetServices.test_security_lets_the_peers_readers_read_the_others
+  FleetServices.test_process_faults_are_refused_with_vehicles
   FleetServices.test_validate_names_the_vehicles)
 
 # ServiceStatus: blf_status, the launcher's progress, the scenario digest check.

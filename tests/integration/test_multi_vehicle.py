@@ -90,6 +90,17 @@ class FleetServices(unittest.TestCase):
         self.assertNotIn("VehicleState", grants["mixer"][1])
         self.assertEqual(grants["perception"][0].count("VehicleState"), 0)  # reads, not writes
 
+    def test_process_faults_are_refused_with_vehicles(self):
+        tmp = tempfile.TemporaryDirectory(prefix="blf_fleet_kill_")
+        self.addCleanup(tmp.cleanup)
+        r = subprocess.run([sys.executable, str(ROOT / "deploy" / "launch.py"), str(SCENARIO),
+                            "--out", tmp.name, "--domain",
+                            str(fresh_domain()), "--bin-dir", str(BIN), "--kill", "mixer:1"],
+                           capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+        self.assertIn("--kill, --restart and --stop are not supported with vehicles:", r.stdout)
+        self.assertNotIn("(pid ", r.stdout)  # nothing was started
+
     def test_validate_names_the_vehicles(self):
         r = subprocess.run([str(BIN / "plant_sim"), "--scenario", str(SCENARIO), "--validate"],
                            capture_output=True, text=True, timeout=30, env=dds_env())
