@@ -1,9 +1,10 @@
 # Two vehicles swap places head-on (docs/multi_vehicle.md): exactly on one line, at one height,
-# with no disturbance and noiseless perception, the most symmetric case there is. Nothing but the
-# safety filter's tangential bias breaks the tie; both vehicles turn the same way and pass. The
+# with no disturbance and noiseless perception. Both run the same law, so only what is not
+# mirror-symmetric between them can break the tie: the safety filter's tangential bias, and the
+# vehicles' own dynamics (same yaw, opposite directions; rotor spin). They pass. The
 # vehicle model and controllers are those of circle_swap_8.yaml. Schema: docs/scenario_schema.md.
 name: swap_head_on_2
-description: "Two vehicles swap head-on, with nothing to break the symmetry but the safety filter's tangential bias"
+description: "Two vehicles swap head-on on one line, no disturbance, no noise: reciprocal avoidance must not deadlock"
 duration_s: 20
 seed: 1
 rates: {plant_hz: 1000, attitude_hz: 1000, position_hz: 200, perception_hz: 50}

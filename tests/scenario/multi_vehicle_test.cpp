@@ -31,7 +31,8 @@ void expect_safe_and_arrived(const MultiVehicleSimulation& sim) {
   EXPECT_TRUE(sim.all_at_goal());
 }
 
-// Exactly head-on, no disturbance, no noise: the filter's tangential bias alone breaks the tie.
+// Exactly head-on, no disturbance, no noise: nothing but the law's and the vehicles' own
+// asymmetries (the filter's tangential bias, the rotors' spin) can break the tie.
 TEST(MultiVehicle, HeadOnSwapPassesWithoutContactOrDeadlock) {
   const Scenario s = load_scenario(kDir + "/swap_head_on_2.yaml");
   MultiVehicleSimulation sim(s);
