@@ -329,6 +329,7 @@ set(BLF_NETNS_TESTS
   NfqDelay.test_udp_packets_are_held_for_the_delay
   NfqDelay.test_seeded_loss_drops_the_same_packets
   NetnsGuard.test_veth_profile_is_refused_outside_the_namespaces
+  NetnsGuard.test_inside_a_namespace_only_its_own_isolated_addresses
   PacketDelay.test_cyclonedds
   PacketDelay.test_fastdds)
 blf_python_tests(test_netns netns 60 ${BLF_NETNS_TESTS}
@@ -342,3 +343,6 @@ foreach(t ${BLF_NETNS_TESTS} MultiHost.test_four_vehicles_on_three_hosts_with_a_
           HostCutOff.test_a_cut_off_vehicle_and_the_other_both_hold)
   set_tests_properties(netns.${t} PROPERTIES RESOURCE_LOCK blf_netns)
 endforeach()
+# A real-time flight: the machine to itself (as the RealTime tests).
+set_tests_properties(netns.HostCutOff.test_a_cut_off_vehicle_and_the_other_both_hold
+  PROPERTIES RUN_SERIAL TRUE)

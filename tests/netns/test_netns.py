@@ -86,6 +86,28 @@ class NetnsGuard(unittest.TestCase):
                       "an `ip netns` namespace)", r.stdout + r.stderr)
 
 
+    def test_inside_a_namespace_only_its_own_isolated_addresses(self):
+        """Inside the namespace the guard still refuses an address that is not one of its
+        interfaces', and any address once the namespace has a default route."""
+        with tempfile.TemporaryDirectory(prefix="blf_guard_") as tmp, nh.NetnsPair(tmp) as pair:
+            # b's profile in a: b's address is not a's.
+            r = subprocess.run(pair.ns_argv("a", [nh.BIN / "perception", "--scenario", S1,
+                                                  "--mode", "realtime", "--out", tmp, "--domain",
+                                                  nh.fresh_domain(), "--vendor", "fastdds"]),
+                               env=pair.dds_env("b"), capture_output=True, text=True, timeout=30)
+            self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+            self.assertIn(f"whitelists '{pair.ip['b']}', not 127.0.0.1 (not an address of this "
+                          "namespace's interfaces)", r.stdout + r.stderr)
+            pair.ns_run("a", ["ip", "route", "add", "default", "via", pair.ip["b"]])
+            r = subprocess.run(pair.ns_argv("a", [nh.BIN / "perception", "--scenario", S1,
+                                                  "--mode", "realtime", "--out", tmp, "--domain",
+                                                  nh.fresh_domain(), "--vendor", "fastdds"]),
+                               env=pair.dds_env("a"), capture_output=True, text=True, timeout=30)
+            self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+            self.assertIn(f"whitelists '{pair.ip['a']}', not 127.0.0.1 (this namespace has a "
+                          "default route (off the machine))", r.stdout + r.stderr)
+
+
 class PacketDelay(unittest.TestCase):
     """S1 in real time (3 s, obstacle 4 off the path), plant_sim in A, the other four services in
     B. Every packet the plant sends (VehicleState above all) leaves A through nfq_delay; what

@@ -9,12 +9,17 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <netinet/in.h>
 #include <sys/stat.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "bus/bus.hpp"
@@ -55,8 +60,38 @@ inline bool in_named_network_namespace() {
   return false;
 }
 
+// Why a whitelisted address other than loopback cannot leave the machine, or what is wrong: ""
+// when this process runs in such a namespace, the address is one of its own interfaces', and
+// the namespace has no default route (the isolated namespaces of tests/netns; a real host's
+// addresses need a deliberate edit here, docs/multi_vehicle.md).
+inline std::string off_loopback_problem(const std::string& address) {
+  if (!in_named_network_namespace()) return "other addresses only inside an `ip netns` namespace";
+  bool own = false;
+  ifaddrs* all = nullptr;
+  if (getifaddrs(&all) == 0) {
+    for (const ifaddrs* i = all; i != nullptr; i = i->ifa_next) {
+      if (i->ifa_addr == nullptr || i->ifa_addr->sa_family != AF_INET) continue;
+      char text[INET_ADDRSTRLEN] = {};
+      const auto* in = reinterpret_cast<const sockaddr_in*>(i->ifa_addr);
+      if (inet_ntop(AF_INET, &in->sin_addr, text, sizeof text) != nullptr && address == text)
+        own = true;
+    }
+    freeifaddrs(all);
+  }
+  if (!own) return "not an address of this namespace's interfaces";
+  std::ifstream routes("/proc/self/net/route");  // this namespace's IPv4 routes
+  std::string line, iface, destination;
+  std::getline(routes, line);  // the header
+  while (std::getline(routes, line)) {
+    std::istringstream fields(line);
+    if (fields >> iface >> destination && destination == "00000000")
+      return "this namespace has a default route (off the machine)";
+  }
+  return {};
+}
+
 // Refuses a default participant QoS that could put traffic off the machine; "" when pinned.
-// A whitelist address other than loopback is accepted only inside such a namespace.
+// A whitelist address other than loopback is accepted only as off_loopback_problem() allows.
 inline std::string loopback_problem(const dds::DomainParticipantQos& q) {
   if (q.transport().use_builtin_transports)
     return "its default participant profile still uses the builtin transports (every interface "
@@ -68,10 +103,11 @@ inline std::string loopback_problem(const dds::DomainParticipantQos& q) {
     const auto* udp = dynamic_cast<const rtps::UDPv4TransportDescriptor*>(t.get());
     if (udp == nullptr) return "it declares a transport other than UDPv4 or SHM";
     if (udp->interfaceWhiteList.empty()) return "a UDPv4 transport has no interfaceWhiteList";
-    for (const auto& iface : udp->interfaceWhiteList)
-      if (iface != "127.0.0.1" && iface != "lo" && !in_named_network_namespace())
-        return "a UDPv4 transport whitelists '" + iface +
-               "', not 127.0.0.1 (other addresses only inside an `ip netns` namespace)";
+    for (const auto& iface : udp->interfaceWhiteList) {
+      if (iface == "127.0.0.1" || iface == "lo") continue;
+      if (const std::string why = off_loopback_problem(iface); !why.empty())
+        return "a UDPv4 transport whitelists '" + iface + "', not 127.0.0.1 (" + why + ")";
+    }
   }
   return {};
 }
