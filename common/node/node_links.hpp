@@ -15,6 +15,7 @@
 #include "fault/faulty_input.hpp"
 #include "node/input_check.hpp"
 #include "node/node.hpp"
+#include "scenario/vehicles.hpp"
 
 namespace blf::node {
 
@@ -98,9 +99,7 @@ inline std::map<std::uint32_t, std::uint32_t> other_vehicle_index(const Scenario
 // other vehicles have their own VehicleState); another input per obstacle (the tracks), every
 // obstacle; from the other vehicles, those; else one.
 inline std::size_t input_instances(const InputSpec& in, const Scenario& s) {
-  const auto vehicles = static_cast<std::size_t>(
-      std::count_if(s.obstacles.begin(), s.obstacles.end(),
-                    [](const ObstacleConfig& o) { return o.vehicle_id.has_value(); }));
+  const std::size_t vehicles = other_vehicle_count(s);
   if (in.per_obstacle) {
     return s.obstacles.size() - (in.topic == bus::TopicId::kObstacleTruth ? vehicles : 0);
   }

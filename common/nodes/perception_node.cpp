@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "node/msg_convert.hpp"
+#include "scenario/vehicles.hpp"
 
 namespace blf::nodes {
 
@@ -20,9 +21,7 @@ void PerceptionNode::configure(const Scenario& s) {
            {"perception", "chance_constraint", "obstacles"}};
   // Shared obstacles from the plant's truth; the other vehicles (docs/multi_vehicle.md) from
   // their VehicleState, through the same noise model and filters.
-  const auto vehicles = static_cast<std::size_t>(
-      std::count_if(s.obstacles.begin(), s.obstacles.end(),
-                    [](const ObstacleConfig& o) { return o.vehicle_id.has_value(); }));
+  const std::size_t vehicles = other_vehicle_count(s);
   if (s.obstacles.size() > vehicles) {
     spec_.inputs.push_back({bus::TopicId::kObstacleTruth, div.perception, true, false});
   }

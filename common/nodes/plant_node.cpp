@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "node/msg_convert.hpp"
+#include "scenario/vehicles.hpp"
 #include "sim/report.hpp"
 
 namespace blf::nodes {
@@ -128,13 +129,10 @@ bool PlantNode::step(const node::StepContext& ctx, const node::Inbox& in, node::
     failsafe_.set(t, want);
   }
   for (const msg::VehicleState& m : in.get<msg::VehicleState>()) {  // the others' at step k
-    const auto i = static_cast<std::size_t>(
-        std::find_if(s_->obstacles.begin(), s_->obstacles.end(),
-                     [&](const ObstacleConfig& o) { return o.vehicle_id == m.vehicle_id; }) -
-        s_->obstacles.begin());
-    if (i == s_->obstacles.size()) continue;
-    peer_truth_[i] = {node::vec3(m.position_m), node::vec3(m.velocity_m_s)};
-    truth_[i] = peer_truth_[i];
+    const std::optional<std::size_t> i = vehicle_obstacle_index(*s_, m.vehicle_id);
+    if (!i) continue;
+    peer_truth_[*i] = {node::vec3(m.position_m), node::vec3(m.velocity_m_s)};
+    truth_[*i] = peer_truth_[*i];
   }
   const QuadState& x = plant_->state();
   obstacle_truth_for_metrics(*s_, truth_, t, metrics_truth_);

@@ -1,5 +1,6 @@
 #include "scenario/vehicles.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -32,6 +33,12 @@ Scenario vehicle_scenario(const Scenario& s, std::size_t index) {
     v.obstacles.push_back(o);
   }
   return v;
+}
+
+std::size_t other_vehicle_count(const Scenario& s) {
+  return static_cast<std::size_t>(
+      std::count_if(s.obstacles.begin(), s.obstacles.end(),
+                    [](const ObstacleConfig& o) { return o.vehicle_id.has_value(); }));
 }
 
 std::optional<std::size_t> vehicle_obstacle_index(const Scenario& s, std::uint32_t vehicle_id) {

@@ -15,6 +15,9 @@ namespace blf {
 // Without vehicles: a copy of `s`. Throws std::out_of_range for a bad index.
 Scenario vehicle_scenario(const Scenario& s, std::size_t index);
 
+// How many of `s`'s obstacles are other vehicles.
+std::size_t other_vehicle_count(const Scenario& s);
+
 // The scenario index of the obstacle that is vehicle `vehicle_id`, if `s` has it.
 std::optional<std::size_t> vehicle_obstacle_index(const Scenario& s, std::uint32_t vehicle_id);
 

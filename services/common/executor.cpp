@@ -4,6 +4,7 @@
 #include <set>
 
 #include "node/inprocess_executor.hpp"
+#include "scenario/vehicles.hpp"
 #include "sim/report.hpp"
 
 namespace blf::svc {
@@ -76,11 +77,8 @@ void Executor::start() {
   const Topology& topo = Topology::standard();
   const std::vector<std::string>& running = s_.expected();
   const Scenario& sc = s_.scenario();
-  const auto other_vehicles = static_cast<int>(
-      std::count_if(sc.obstacles.begin(), sc.obstacles.end(),
-                    [](const ObstacleConfig& o) { return o.vehicle_id.has_value(); }));
   // No ObstacleTruth without a shared obstacle, no ObstacleTrack without any obstacle.
-  const bool no_truth = static_cast<int>(sc.obstacles.size()) == other_vehicles;
+  const bool no_truth = sc.obstacles.size() == other_vehicle_count(sc);
   const bool no_tracks = sc.obstacles.empty();
   const int vehicles = sc.vehicles.empty() ? 1 : static_cast<int>(sc.vehicles.size());
   const int rec = s_.recorder_readers();

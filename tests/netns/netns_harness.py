@@ -183,23 +183,29 @@ class NetnsPair:
             self.ns_run(side, ["ip", "addr", "add", f"{self.ip[side]}/24", "dev", self.veth[side]])
             self.ns_run(side, ["ip", "link", "set", self.veth[side], "up"])
         self.write_dds_configs()
-        # Isolation: each namespace has lo and its veth end, and no route but the veth's subnet
-        # (nothing a service sends can leave the two namespaces).
-        for side in ("a", "b"):
+        self.check_isolated(SUBNET)
+        self.wait_up()
+
+    def check_isolated(self, subnet):
+        """Each namespace has lo and its veth end, and no route but the veth's subnet (nothing a
+        service sends can leave the namespaces)."""
+        for side in self.ns:
             links = sorted(line.split(":")[1].strip().split("@")[0] for line in
                            self.ns_run(side, ["ip", "-o", "link", "show"]).stdout.splitlines())
             routes = self.ns_run(side, ["ip", "-4", "route", "show"]).stdout.split("\n")
             routes = [r.strip() for r in routes if r.strip()]
             if links != sorted(["lo", self.veth[side]]) or len(routes) != 1 or \
-                    not routes[0].startswith(f"{SUBNET}.0/24 dev {self.veth[side]}"):
+                    not routes[0].startswith(f"{subnet}.0/24 dev {self.veth[side]}"):
                 raise RuntimeError(f"{self.ns[side]} is not isolated: links {links}, "
                                    f"routes {routes}")
-        # Both ends must be up with carrier (operstate UP) before a DDS participant enumerates
-        # its interfaces: the kernel reports carrier with a delay (linkwatch, up to about 1 s),
-        # and Fast DDS drops a whitelisted interface that is not running yet ("All whitelist
-        # interfaces were filtered out").
+
+    def wait_up(self):
+        """Every veth end up with carrier (operstate UP) before a DDS participant enumerates its
+        interfaces: the kernel reports carrier with a delay (linkwatch, up to about 1 s), and
+        Fast DDS drops a whitelisted interface that is not running yet ("All whitelist
+        interfaces were filtered out")."""
         deadline = time.monotonic() + 5
-        for side in ("a", "b"):
+        for side in self.ns:
             while "state UP" not in self.ns_run(side, ["ip", "-o", "link", "show", "dev",
                                                        self.veth[side]]).stdout:
                 if time.monotonic() > deadline:
@@ -367,23 +373,8 @@ class NetnsHosts(NetnsPair):
             self.ns_run(side, ["ip", "addr", "add", f"{self.ip[side]}/24", "dev", self.veth[side]])
             self.ns_run(side, ["ip", "link", "set", self.veth[side], "up"])
         self.write_dds_configs()
-        for side in self.ns:  # isolation, as NetnsPair checks it
-            links = sorted(line.split(":")[1].strip().split("@")[0] for line in
-                           self.ns_run(side, ["ip", "-o", "link", "show"]).stdout.splitlines())
-            routes = [r.strip() for r in
-                      self.ns_run(side, ["ip", "-4", "route", "show"]).stdout.split("\n")
-                      if r.strip()]
-            if links != sorted(["lo", self.veth[side]]) or len(routes) != 1 or \
-                    not routes[0].startswith(f"{HOSTS_SUBNET}.0/24 dev {self.veth[side]}"):
-                raise RuntimeError(f"{self.ns[side]} is not isolated: links {links}, "
-                                   f"routes {routes}")
-        deadline = time.monotonic() + 5
-        for side in self.ns:
-            while "state UP" not in self.ns_run(side, ["ip", "-o", "link", "show", "dev",
-                                                       self.veth[side]]).stdout:
-                if time.monotonic() > deadline:
-                    raise RuntimeError(f"{self.veth[side]} in {self.ns[side]} did not come up")
-                time.sleep(0.02)
+        self.check_isolated(HOSTS_SUBNET)
+        self.wait_up()
 
     def cut(self, side):
         """Cuts host `side` off the switch (its port down): nothing passes either way."""
@@ -529,26 +520,8 @@ def fly(pair, out, scenario, *, domain, vendor="cyclonedds", placement=None, set
             argv += ["--set", s]
         procs[name] = pair.start(name, placement[name], argv, out / f"{name}.log",
                                  env=pair.dds_env(placement[name]))
-    failures = []
-    deadline = time.monotonic() + timeout
     plant = procs["plant_sim"].popen
-    while plant.poll() is None and time.monotonic() < deadline:
-        dead = [p for p in procs.values() if p.popen.poll() not in (None, 0)]
-        if dead:
-            failures += [f"{p.name} ({p.side}, pid {p.pid}) exited with {p.popen.returncode}:\n"
-                         f"{p.tail()}" for p in dead]
-            break
-        time.sleep(0.05)
-    if plant.poll() is None and not failures:
-        failures.append(f"plant_sim did not finish within {timeout:g} s:\n{procs['plant_sim'].tail()}")
-    # The others end by themselves once they see the plant finished.
-    grace = time.monotonic() + 5
-    while time.monotonic() < grace and any(p.popen.poll() is None for p in procs.values()):
-        time.sleep(0.05)
-    pair.stop_all(list(procs.values()))
-    for p in procs.values():
-        if p.name != "plant_sim" and p.popen.returncode != 0 and not failures:
-            failures.append(f"{p.name} exited with {p.popen.returncode}:\n{p.tail()}")
+    failures = _await_clocks(pair, list(procs.values()), [procs["plant_sim"]], timeout)
     merged = {}
     if (out / "plant_metrics.json").exists():
         merged = json.loads((out / "plant_metrics.json").read_text())
@@ -628,11 +601,21 @@ def fly_fleet(hosts, out, scenario, *, domain, placement, vendors, sets=(), mode
                 argv += ["--set", s]
             procs[(vid, name)] = hosts.start(f"{name}_v{vid}", side, argv, vout / f"{name}.log",
                                              env=hosts.dds_env(side))
+    plants = [procs[(vid, "plant_sim")] for vid in placement]
+    failures = _await_clocks(hosts, list(procs.values()), plants, timeout, during)
+    return {vid: p.popen.returncode for vid, p in zip(placement, plants)}, failures
+
+
+def _await_clocks(net, procs, clocks, timeout, during=None):
+    """Waits until every clock (plant_sim) of `procs` has exited, or one of `procs` failed, or
+    `timeout` [s]; then gives the others 5 s to end by themselves (they do once their plant
+    finished) and stops what is left. `during(elapsed_s)` is called every 50 ms meanwhile.
+    Returns the failures: a process that died, the timeout, and a non-zero exit of a
+    non-clock."""
     failures = []
     t0 = time.monotonic()
-    plants = {vid: procs[(vid, "plant_sim")].popen for vid in placement}
-    while any(p.poll() is None for p in plants.values()) and time.monotonic() - t0 < timeout:
-        dead = [p for p in procs.values() if p.popen.poll() not in (None, 0)]
+    while any(c.popen.poll() is None for c in clocks) and time.monotonic() - t0 < timeout:
+        dead = [p for p in procs if p.popen.poll() not in (None, 0)]
         if dead:
             failures += [f"{p.name} ({p.side}, pid {p.pid}) exited with {p.popen.returncode}:\n"
                          f"{p.tail()}" for p in dead]
@@ -640,16 +623,17 @@ def fly_fleet(hosts, out, scenario, *, domain, placement, vendors, sets=(), mode
         if during is not None:
             during(time.monotonic() - t0)
         time.sleep(0.05)
-    if any(p.poll() is None for p in plants.values()) and not failures:
-        failures.append(f"the plants did not finish within {timeout:g} s")
+    late = [c for c in clocks if c.popen.poll() is None]
+    if late and not failures:
+        failures.append(f"{late[0].name} did not finish within {timeout:g} s:\n{late[0].tail()}")
     grace = time.monotonic() + 5
-    while time.monotonic() < grace and any(p.popen.poll() is None for p in procs.values()):
+    while time.monotonic() < grace and any(p.popen.poll() is None for p in procs):
         time.sleep(0.05)
-    hosts.stop_all(list(procs.values()))
-    for p in procs.values():
-        if p.popen.returncode != 0 and not failures:
+    net.stop_all(procs)
+    for p in procs:
+        if p not in clocks and p.popen.returncode != 0 and not failures:
             failures.append(f"{p.name} exited with {p.popen.returncode}:\n{p.tail()}")
-    return {vid: p.returncode for vid, p in plants.items()}, failures
+    return failures
 
 
 def rows_of(path, columns=None):

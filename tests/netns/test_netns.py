@@ -90,22 +90,21 @@ class NetnsGuard(unittest.TestCase):
         """Inside the namespace the guard still refuses an address that is not one of its
         interfaces', and any address once the namespace has a default route."""
         with tempfile.TemporaryDirectory(prefix="blf_guard_") as tmp, nh.NetnsPair(tmp) as pair:
-            # b's profile in a: b's address is not a's.
-            r = subprocess.run(pair.ns_argv("a", [nh.BIN / "perception", "--scenario", S1,
-                                                  "--mode", "realtime", "--out", tmp, "--domain",
-                                                  nh.fresh_domain(), "--vendor", "fastdds"]),
-                               env=pair.dds_env("b"), capture_output=True, text=True, timeout=30)
-            self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
-            self.assertIn(f"whitelists '{pair.ip['b']}', not 127.0.0.1 (not an address of this "
-                          "namespace's interfaces)", r.stdout + r.stderr)
+            def refused(profile, why):
+                """perception in namespace a with `profile`'s Fast DDS profile exits 2, why."""
+                r = subprocess.run(pair.ns_argv("a", [nh.BIN / "perception", "--scenario", S1,
+                                                      "--mode", "realtime", "--out", tmp,
+                                                      "--domain", nh.fresh_domain(), "--vendor",
+                                                      "fastdds"]),
+                                   env=pair.dds_env(profile), capture_output=True, text=True,
+                                   timeout=30)
+                self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+                self.assertIn(f"whitelists '{pair.ip[profile]}', not 127.0.0.1 ({why})",
+                              r.stdout + r.stderr)
+
+            refused("b", "not an address of this namespace's interfaces")  # b's address in a
             pair.ns_run("a", ["ip", "route", "add", "default", "via", pair.ip["b"]])
-            r = subprocess.run(pair.ns_argv("a", [nh.BIN / "perception", "--scenario", S1,
-                                                  "--mode", "realtime", "--out", tmp, "--domain",
-                                                  nh.fresh_domain(), "--vendor", "fastdds"]),
-                               env=pair.dds_env("a"), capture_output=True, text=True, timeout=30)
-            self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
-            self.assertIn(f"whitelists '{pair.ip['a']}', not 127.0.0.1 (this namespace has a "
-                          "default route (off the machine))", r.stdout + r.stderr)
+            refused("a", "this namespace has a default route (off the machine)")
 
 
 class PacketDelay(unittest.TestCase):
