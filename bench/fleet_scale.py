@@ -17,6 +17,7 @@ Bounded: each flight has a timeout, the whole run stops stepping after --budget-
 (the counting rules). Writes <out>/fleet_scale.json and <out>/fleet_scale.png.
 
 Usage: bench/fleet_scale.py [--vehicles 1,2,4,8,16] [--duration-s 2] [--vendor cyclonedds]
+       [--discovery-server]
        [--domain 190] [--budget-s 600] [--out bench/results/fleet_scale]
 Exit 0 when every flight flew; 1 if one failed; 2 on bad arguments or no root.
 """
@@ -61,29 +62,36 @@ def scenario_text(n):
 
 class Counter:
     """Counts UDP packets and bytes to one domain's DDS ports on lo (INPUT: every datagram a
-    process on this machine receives there), with one rule it adds and removes."""
+    process on this machine receives there), and to the discovery server's port when there is
+    one, with rules it adds and removes."""
 
-    def __init__(self, domain):
+    def __init__(self, domain, server_port=None):
         lo = 7400 + 250 * domain
-        self.rule = ["INPUT", "-i", "lo", "-p", "udp", "--dport", f"{lo}:{lo + 249}", "-j",
-                     "RETURN"]
+        ports = [f"{lo}:{lo + 249}"] + ([str(server_port)] if server_port else [])
+        self.rules = [["INPUT", "-i", "lo", "-p", "udp", "--dport", p, "-j", "RETURN"]
+                      for p in ports]
 
     def __enter__(self):
-        subprocess.run(["iptables", "-I", *self.rule], check=True, capture_output=True)
+        for rule in self.rules:
+            subprocess.run(["iptables", "-I", *rule], check=True, capture_output=True)
         return self
 
     def __exit__(self, *exc):
-        subprocess.run(["iptables", "-D", *self.rule], check=False, capture_output=True)
+        for rule in self.rules:
+            subprocess.run(["iptables", "-D", *rule], check=False, capture_output=True)
 
     def read(self):
         text = subprocess.run(["iptables", "-L", "INPUT", "-v", "-x", "-n"], check=True,
                               capture_output=True, text=True).stdout
-        port = self.rule[6]
-        for line in text.splitlines():
-            if "RETURN" in line and f"dpts:{port}" in line:
-                f = line.split()
-                return int(f[0]), int(f[1])
-        return 0, 0
+        packets = nbytes = 0
+        for rule in self.rules:
+            port = rule[6]
+            tag = f"dpts:{port}" if ":" in port else f"dpt:{port}"
+            for line in text.splitlines():
+                if "RETURN" in line and line.split()[-1] == tag:
+                    f = line.split()
+                    packets, nbytes = packets + int(f[0]), nbytes + int(f[1])
+        return packets, nbytes
 
 
 def die_with_parent():
@@ -98,8 +106,11 @@ def fly(n, a, domain, out):
            str(out / f"fleet_{n}"), "--domain", str(domain), "--vendor", a.vendor,
            "--set", f"duration_s={a.duration_s}", "--quiet", "--ready-timeout", "120",
            "--input-timeout", "90"]
-    row = {"vehicles": n, "vendor": a.vendor, "duration_s": a.duration_s}
-    with Counter(domain) as counter:
+    if a.discovery_server:
+        cmd.append("--discovery-server")
+    row = {"vehicles": n, "vendor": a.vendor, "duration_s": a.duration_s,
+           "discovery": "server" if a.discovery_server else "unicast peers"}
+    with Counter(domain, 11811 + domain if a.discovery_server else None) as counter:
         t0 = time.monotonic()
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                              preexec_fn=die_with_parent)
@@ -146,8 +157,9 @@ def plot(rows, path):
         ax.set_xlabel("vehicles")
         ax.set_title(label, fontsize=10)
         ax.grid(alpha=0.3)
-    fig.suptitle(f"bench/fleet_scale.py: {ok[0]['vendor'] if ok else ''}, lockstep, UDP on "
-                 f"loopback, {os.cpu_count()} cores")
+    fig.suptitle(f"bench/fleet_scale.py: {ok[0]['vendor'] if ok else ''} "
+                 f"({ok[0]['discovery'] if ok else ''}), lockstep, UDP on loopback, "
+                 f"{os.cpu_count()} cores")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 
@@ -159,6 +171,9 @@ def main(argv):
     p.add_argument("--duration-s", type=float, default=2.0)
     p.add_argument("--vendor", choices=["fastdds", "cyclonedds"], default="cyclonedds")
     p.add_argument("--domain", type=int, default=190, help="uses DOMAIN..DOMAIN+4")
+    p.add_argument("--discovery-server", action="store_true",
+                   help="Fast DDS through the launcher's --discovery-server (needs --vendor "
+                        "fastdds)")
     p.add_argument("--budget-s", type=float, default=600.0)
     p.add_argument("--out", default=str(ROOT / "bench" / "results" / "fleet_scale"))
     a = p.parse_args(argv)
@@ -168,6 +183,8 @@ def main(argv):
         p.error(f"--vehicles {a.vehicles}: expected counts such as 1,2,4")
     if any(not 1 <= c <= 16 for c in counts) or not 0 < a.duration_s <= 60:
         p.error("--vehicles: 1 to 16 each; --duration-s: (0, 60]")
+    if a.discovery_server and a.vendor != "fastdds":
+        p.error("--discovery-server needs --vendor fastdds")
     if os.geteuid() != 0:
         print("fleet_scale: needs root for the iptables counting rules", file=sys.stderr)
         return 2

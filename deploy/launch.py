@@ -116,6 +116,10 @@ def parse_args(argv):
                    help="udp (default) or shm: shared memory between processes of one vendor "
                         "(Fast DDS SHM and data sharing; Cyclone DDS iceoryx, for which the "
                         "launcher starts and stops iox-roudi); docs/dds.md")
+    p.add_argument("--discovery-server", action="store_true",
+                   help="Fast DDS discovery through Debian's fast-discovery-server (package "
+                        "fastdds-tools) on 127.0.0.1, port 11811 + DOMAIN, which the launcher "
+                        "starts and stops by PID; Fast DDS services only (docs/dds.md)")
     p.add_argument("--rt-priority", type=int, default=0, metavar="P",
                    help="real time: run the flight's services SCHED_FIFO at priority P (1-98, "
                         "through chrt; needs CAP_SYS_NICE); off by default")
@@ -217,6 +221,14 @@ def parse_args(argv):
                 "topics only, and DDS-Security refuses a writer on rt/blf/* (docs/ros2.md)")
     if a.secure is not None and len(set(a.vendors.values())) > 1:
         p.error("--secure with services on both vendors: " + MIXED_SECURE_REASON)
+    if a.discovery_server:
+        if set(a.vendors.values()) != {"fastdds"}:
+            p.error("--discovery-server with a Cyclone DDS service: " + DISCOVERY_SERVER_REASON)
+        if a.secure is not None or a.transport != "udp":
+            p.error("--discovery-server is for UDP flights without --secure (the secure and the "
+                    "shared-memory profiles have no server client: not tried)")
+        if not 0 <= a.domain <= 232:
+            p.error(f"--discovery-server on domain {a.domain}: expected 0-232 (DDS domain ids)")
     if a.stops and a.mode != "realtime":
         p.error("--stop needs --mode realtime (in lockstep a stopped service stops time)")
     if a.restarts and a.mode != "realtime":
@@ -233,13 +245,20 @@ EXECUTABLE = {"bridge": "blf_bridge"}  # the others' executables are named as th
 # 0.10.2 do not complete the DDS-Security handshake with each other.
 MIXED_SECURE_REASON = ("Fast DDS 2.9 and Cyclone DDS 0.10 do not authenticate each other "
                        "(docs/security.md, Mixed vendors); fly secure on one vendor")
+# fast-discovery-server speaks Fast DDS's client-server discovery; a Cyclone DDS participant
+# announces itself by simple discovery (SPDP), which a client does not answer.
+DISCOVERY_SERVER_REASON = ("Fast DDS's Discovery Server serves Fast DDS participants only; fly "
+                           "every service on fastdds, or use the unicast peers (docs/dds.md)")
+DISCOVERY_SERVER_PORT = 11811  # fast-discovery-server's default; a flight uses 11811 + domain
 HEARTBEAT_SILENCE_S = 3.0  # ServiceStatus beats at 1 Hz: three missed beats
 
 
-def dds_environment(transport="udp"):
+def dds_environment(transport="udp", fastdds_profile=None):
+    """`fastdds_profile`: another Fast DDS profile (the discovery server's client)."""
     env = dict(os.environ)
     suffix = "_shm" if transport == "shm" else ""
-    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(ROOT / f"deploy/dds/fastdds_loopback{suffix}.xml")
+    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(
+        fastdds_profile or ROOT / f"deploy/dds/fastdds_loopback{suffix}.xml")
     env["SKIP_DEFAULT_XML_FILE"] = "1"
     env["CYCLONEDDS_URI"] = "file://" + str(ROOT / f"deploy/dds/cyclonedds_loopback{suffix}.xml")
     if transport == "shm":
@@ -247,6 +266,22 @@ def dds_environment(transport="udp"):
     else:
         env.pop("BLF_SHARED_MEMORY", None)
     return env
+
+
+def discovery_profiles(a):
+    """--discovery-server: the server's and the clients' Fast DDS profiles of this flight, in
+    <out>/dds/: deploy/dds/fastdds_discovery_{server,client}.xml with the flight's port."""
+    port = DISCOVERY_SERVER_PORT + a.domain
+    paths = []
+    for role in ("server", "client"):
+        text = (ROOT / f"deploy/dds/fastdds_discovery_{role}.xml").read_text()
+        text = text.replace(f"<port>{DISCOVERY_SERVER_PORT}</port>", f"<port>{port}</port>")
+        path = pathlib.Path(a.out).resolve() / "dds" / f"fastdds_discovery_{role}.xml"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if not path.exists() or path.read_text() != text:
+            path.write_text(text)
+        paths.append(path)
+    return paths
 
 
 LIBC = ctypes.CDLL("libc.so.6", use_errno=True)  # loaded here: the child must not load it
@@ -279,8 +314,9 @@ class Launcher:
         self.bin = pathlib.Path(args.bin_dir)
         self.out = pathlib.Path(args.out) / (f"v{vehicle}" if vehicle is not None else "")
         self.sinks = [self]  # the launchers the status monitor feeds (one per vehicle)
-        self.env = dds_environment(args.transport)
-        self.roudi = None  # iox-roudi, for Cyclone DDS on shared memory
+        self.env = dds_environment(args.transport, discovery_profiles(args)[1]
+                                   if args.discovery_server else None)
+        self.helpers = []  # iox-roudi, fast-discovery-server: started first, stopped last
         self.keystore = pathlib.Path(args.secure).resolve() if args.secure is not None else None
         self.status = {}  # service -> its latest ServiceStatus (a dict, from blf_status)
         # Only this flight's statuses count: another flight on the domain has another digest.
@@ -399,41 +435,59 @@ class Launcher:
         self.a.only = [s for s in self.a.only if s not in grounded]
         self.a.vendors = {s: v for s, v in self.a.vendors.items() if s not in grounded}
 
-    def start_roudi(self):
-        """--transport shm with a Cyclone DDS service: iceoryx's RouDi first (a Cyclone
-        participant on iceoryx blocks until one runs), tracked by PID and stopped last."""
-        if self.a.transport != "shm" or "cyclonedds" not in self.a.vendors.values():
-            return
-        exe = shutil.which("iox-roudi")
-        if exe is None:
-            raise RuntimeError("--transport shm needs iox-roudi (Debian package iceoryx; "
-                               "deploy/setup.sh installs it)")
-        log = open(self.out / "iox-roudi.log", "w")
-        self.roudi = subprocess.Popen([exe, "-l", "info"], stdout=log, stderr=subprocess.STDOUT,
-                                      preexec_fn=die_with_parent)
+    def start_helper(self, name, cmd, ready_text, env=None):
+        """A process the services need before they start (RouDi, the discovery server): tracked
+        by PID, its output in <out>/<name>.log, up once it printed `ready_text`."""
+        log = open(self.out / f"{name}.log", "w")
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
+                                preexec_fn=die_with_parent)
+        self.helpers.append(proc)
         deadline = time.monotonic() + 10.0
-        while time.monotonic() < deadline and self.roudi.poll() is None:
-            if "RouDi is ready for clients" in (self.out / "iox-roudi.log").read_text(errors="replace"):
-                self.say(f"iox-roudi ready (pid {self.roudi.pid})")
+        while time.monotonic() < deadline and proc.poll() is None:
+            if ready_text in (self.out / f"{name}.log").read_text(errors="replace"):
+                self.say(f"{name} ready (pid {proc.pid})")
                 return
             time.sleep(0.05)
-        raise RuntimeError("iox-roudi did not come up: " + self.tail("iox-roudi"))
+        raise RuntimeError(f"{name} did not come up: " + self.tail(name))
 
-    def stop_roudi(self):
-        if self.roudi is None or self.roudi.poll() is not None:
-            return
-        self.roudi.terminate()
-        try:
-            self.roudi.wait(timeout=10.0)
-        except subprocess.TimeoutExpired:
-            self.roudi.kill()
-            self.roudi.wait()
+    def start_helpers(self):
+        if self.a.transport == "shm" and "cyclonedds" in self.a.vendors.values():
+            # A Cyclone participant on iceoryx blocks until RouDi runs.
+            exe = shutil.which("iox-roudi")
+            if exe is None:
+                raise RuntimeError("--transport shm needs iox-roudi (Debian package iceoryx; "
+                                   "deploy/setup.sh installs it)")
+            self.start_helper("iox-roudi", [exe, "-l", "info"], "RouDi is ready for clients")
+        if self.a.discovery_server:
+            exe = shutil.which("fast-discovery-server")
+            if exe is None:
+                raise RuntimeError("--discovery-server needs fast-discovery-server (Debian "
+                                   "package fastdds-tools; deploy/setup.sh installs it)")
+            server, _ = discovery_profiles(self.a)
+            # Its own profile pins it to 127.0.0.1 (the clients' one would make it a client).
+            env = dict(os.environ, SKIP_DEFAULT_XML_FILE="1")
+            env.pop("FASTRTPS_DEFAULT_PROFILES_FILE", None)
+            self.start_helper("fast-discovery-server", [exe, "-x", str(server)],
+                              "Server is running", env)
+
+    def stop_helpers(self):
+        """After every participant (they deregister from RouDi), the newest first."""
+        for proc in reversed(self.helpers):
+            if proc.poll() is not None:
+                continue
+            proc.terminate()
+            try:
+                proc.wait(timeout=10.0)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
 
     def start(self, monitor=True):
-        """`monitor`: start the status monitor and RouDi (the first vehicle's launcher does)."""
+        """`monitor`: start the status monitor and the helpers (the first vehicle's launcher
+        does)."""
         self.started_at = time.time()
         if monitor:
-            self.start_roudi()
+            self.start_helpers()
         ready = self.out / "ready"  # the services' ready files, for tools without DDS
         ready.mkdir(parents=True, exist_ok=True)
         for f in ready.iterdir():
@@ -822,7 +876,7 @@ def fleet_metrics(fleet, rc):
 
 def fly_fleet(a, first, ids):
     """One launcher per vehicle (docs/multi_vehicle.md), on one domain; the first one also runs
-    the status monitor, RouDi and the tools. A failure anywhere stops every vehicle."""
+    the status monitor, the helpers (RouDi, the discovery server) and the tools. A failure anywhere stops every vehicle."""
     if a.kills or a.restarts or a.stops:
         say("--kill, --restart and --stop are not supported with vehicles: yet "
             "(docs/multi_vehicle.md)")
@@ -881,7 +935,7 @@ def fly_fleet(a, first, ids):
             rc = 130
         for launcher in reversed(fleet):  # the first last: it has the monitor
             launcher.stop_all()
-        fleet[0].stop_roudi()
+        fleet[0].stop_helpers()
         for launcher in fleet:
             if not launcher.merge_metrics(rc) and rc == 0:
                 rc = 2
@@ -927,7 +981,7 @@ def main(argv):
             launcher.say("interrupted; stopping every service")
             rc = 130
         launcher.stop_all()
-        launcher.stop_roudi()  # after every participant: they deregister from it
+        launcher.stop_helpers()  # after every participant
         if not launcher.merge_metrics(rc) and rc == 0:
             rc = 2
     launcher.print_summary()

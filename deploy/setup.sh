@@ -11,13 +11,14 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen cyclonedds-dev cyclonedds-tools
   libzstd-dev clang libclang-rt-14-dev
   python3 python3-numpy python3-matplotlib python3-yaml docker-compose
-  iproute2 iptables libnetfilter-queue-dev openssl iceoryx
+  iproute2 iptables libnetfilter-queue-dev openssl iceoryx fastdds-tools
   libwebsocketpp-dev libboost-dev chromium
 )
 # iproute2, iptables and libnetfilter-queue-dev: the packet-level fault tests (tests/netns: network
 # namespaces, an NFQUEUE rule, tests/netns/nfq_delay.cpp); they run as root. openssl: the
 # DDS-Security keystore (deploy/keystore.sh). iceoryx: iox-roudi, for Cyclone DDS on shared memory
-# (deploy/launch.sh --transport shm). libwebsocketpp-dev and libboost-dev (its Asio): blf_bridge's
+# (deploy/launch.sh --transport shm). fastdds-tools: fast-discovery-server (deploy/launch.sh
+# --discovery-server). libwebsocketpp-dev and libboost-dev (its Asio): blf_bridge's
 # WebSocket server; chromium: the live page's headless test (docs/bridge.md).
 # Node.js + npm for tests/mcap_check (the recordings checked with Foxglove's own JS readers).
 # Debian's nodejs (18) and npm only when there is no `node` (or no `npm`) at all: on the

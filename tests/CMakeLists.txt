@@ -168,9 +168,13 @@ set_tests_properties(distributed.LockstepSharedMemory.test_fastdds
   distributed.LauncherFailures.test_sigterm_at_any_moment_leaves_no_process
   PROPERTIES RESOURCE_LOCK iox_roudi)
 
-# Many vehicles on DDS (docs/multi_vehicle.md): four, bit for bit with in-process, per vendor.
+# Many vehicles on DDS (docs/multi_vehicle.md): four, bit for bit with in-process, per vendor,
+# and on Fast DDS through its Discovery Server (docs/dds.md).
 blf_python_tests(test_multi_vehicle distributed 400
   LockstepFleet.test_fastdds LockstepFleet.test_cyclonedds LockstepFleet.test_mixed
+  LockstepFleet.test_fastdds_discovery_server
+  DiscoveryServer.test_without_a_working_server_nothing_is_discovered
+  DiscoveryServer.test_refused_with_a_cyclone_dds_service
   FleetServices.test_a_service_flies_a_vehicle_of_the_scenario
   FleetServices.test_security_lets_the_peers_readers_read_the_others
   FleetServices.test_process_faults_are_refused_with_vehicles

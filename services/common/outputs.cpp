@@ -229,6 +229,10 @@ void TrajectoryCsv::write(const StepRecord& r) {
 void print_summary(const RunMetrics& m, double wall_s) {
   std::printf("simulated %.3f s in %.3f s wall (%.0fx real time), %ld plant steps\n", m.duration_s,
               wall_s, wall_s > 0 ? m.duration_s / wall_s : 0.0, m.sim_steps);
+  if (m.sim_steps == 0) {  // (the distances are still their "none yet" sentinels)
+    std::printf("no plant step was flown: nothing to report\n");
+    return;
+  }
   std::printf("final |e1| = %.4f m, time to goal = %s, safety violations = %ld\n",
               m.final_position_error_m,
               m.time_to_goal_s ? (std::to_string(*m.time_to_goal_s) + " s").c_str() : "never",

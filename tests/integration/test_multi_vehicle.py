@@ -2,6 +2,7 @@
 scenario and starts the five services once per vehicle, all on one domain; every vehicle's
 flight in lockstep equals the in-process one bit for bit, on Fast DDS, Cyclone DDS and mixed."""
 import json
+import os
 import pathlib
 import re
 import subprocess
@@ -18,7 +19,16 @@ DEPLOYMENTS = {
     "cyclonedds": ["--vendor", "cyclonedds"],
     "mixed": ["--vendor", "fastdds", "--vendor-of", "plant_sim=cyclonedds",
               "--vendor-of", "perception=cyclonedds"],
+    # Fast DDS's Discovery Server instead of the unicast peers (docs/dds.md).
+    "discovery_server": ["--vendor", "fastdds", "--discovery-server"],
 }
+
+
+def launch(out, *extra, timeout=400, env=None):
+    cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"), str(SCENARIO), "--out", str(out),
+           "--domain", str(fresh_domain()), "--bin-dir", str(BIN), "--quiet", *extra]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+    return r.returncode, r.stdout + r.stderr
 
 
 class LockstepFleet(unittest.TestCase):
@@ -33,16 +43,11 @@ class LockstepFleet(unittest.TestCase):
 
     def fly(self, deployment):
         out = pathlib.Path(self.tmp.name) / deployment
-        cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"), str(SCENARIO), "--out",
-               str(out), "--domain", str(fresh_domain()), "--bin-dir", str(BIN), "--quiet",
-               *DEPLOYMENTS[deployment]]
-        for kv in SETS:
-            cmd += ["--set", kv]
-        r = subprocess.run(cmd, capture_output=True, text=True, timeout=400)
-        log = r.stdout + r.stderr
-        self.assertEqual(r.returncode, 0, log)
+        rc, log = launch(out, *DEPLOYMENTS[deployment], *[x for kv in SETS for x in ("--set", kv)])
+        self.assertEqual(rc, 0, log)
         pids = [int(p) for p in re.findall(r"\(pid (\d+),", log)]
         self.assertEqual(len(pids), 20, log)  # five services for each of four vehicles
+        pids += [int(p) for p in re.findall(r"ready \(pid (\d+)\)", log)]  # the helpers
         for pid in pids:
             self.assertFalse(alive(pid), f"pid {pid} left running\n{log}")
         fleet = json.loads((out / "metrics.json").read_text())
@@ -70,6 +75,51 @@ class LockstepFleet(unittest.TestCase):
 
     def test_mixed(self):
         self.fly("mixed")
+
+    def test_fastdds_discovery_server(self):
+        self.fly("discovery_server")
+        out = pathlib.Path(self.tmp.name) / "discovery_server"
+        # The server listened on loopback at the flight's port, and every service was its client.
+        server_log = (out / "v1" / "fast-discovery-server.log").read_text()
+        client = (out / "dds" / "fastdds_discovery_client.xml").read_text()
+        port = re.search(r"UDPv4:\[127\.0\.0\.1\]:(\d+)", server_log).group(1)
+        self.assertIn(f"<port>{port}</port>", client)
+        self.assertIn("<discoveryProtocol>CLIENT</discoveryProtocol>", client)
+        self.assertNotIn("initialPeersList", client)
+
+
+class DiscoveryServer(unittest.TestCase):
+    """--discovery-server: the services find each other through the server or not at all."""
+
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory(prefix="blf_discovery_server_")
+        self.addCleanup(self.tmp.cleanup)
+
+    def test_without_a_working_server_nothing_is_discovered(self):
+        # A stand-in that says it runs and serves nobody: no unicast peers are left to fall
+        # back on, so the vehicles' services never match and the launch fails, naming it.
+        fake = pathlib.Path(self.tmp.name) / "bin" / "fast-discovery-server"
+        fake.parent.mkdir()
+        fake.write_text("#!/bin/sh\necho '### Server is running ###'\nexec sleep 60\n")
+        fake.chmod(0o755)
+        env = dict(os.environ, PATH=f"{fake.parent}:{os.environ['PATH']}")
+        rc, log = launch(pathlib.Path(self.tmp.name) / "out", "--vendor", "fastdds",
+                         "--discovery-server", "--input-timeout", "4", "--ready-timeout", "8",
+                         timeout=120, env=env)
+        self.assertNotEqual(rc, 0, log)
+        self.assertRegex(log, r"waiting for (every reader and writer to match|services to be "
+                              r"ready)", log)
+        server = int(re.search(r"fast-discovery-server ready \(pid (\d+)\)", log).group(1))
+        for pid in [server] + [int(p) for p in re.findall(r"\(pid (\d+),", log)]:
+            self.assertFalse(alive(pid), f"pid {pid} left running\n{log}")
+
+    def test_refused_with_a_cyclone_dds_service(self):
+        for extra in (["--vendor", "cyclonedds"], DEPLOYMENTS["mixed"]):
+            rc, log = launch(pathlib.Path(self.tmp.name) / "out", *extra, "--discovery-server",
+                             timeout=60)
+            self.assertEqual(rc, 2, log)
+            self.assertIn("serves Fast DDS participants only", log)
+            self.assertNotIn("(pid ", log)  # nothing was started
 
 
 class FleetServices(unittest.TestCase):
