@@ -128,7 +128,9 @@ def fly(n, a, domain, out):
                discovery_s=round(ready_s, 2) if ready_s is not None else None)
     first = out / f"fleet_{n}" / ("v1" if n > 1 else "") / "metrics.json"
     if p.returncode != 0 or not first.exists():
-        row["error"] = "".join(lines[-5:])
+        # What the launcher said went wrong (its own lines, not the services' tables).
+        said = [l for l in lines if l.startswith("launch:") and " started " not in l]
+        row["error"] = "".join((said or lines)[-6:])
         return row
     m = json.loads(first.read_text())
     cpu = usage.ru_utime + usage.ru_stime

@@ -275,11 +275,12 @@ class HostCounter:
 
 class HostCutOff(unittest.TestCase):
     """Two vehicles head-on on two hosts in real time (docs/multi_vehicle.md): host b is cut off
-    the switch 1 s after vehicle 1's plant is ready (the flight's first second), for 2 s, before
-    they meet. Each vehicle's track of the other
-    then goes stale: past failsafe.position.track_hold_after_s (0.5 s) its radius grows and the
-    vehicle holds its position (track_hold), on both sides of the cut; once reconnected they
-    fly on, pass and arrive, with no violation."""
+    the switch 1 s after vehicle 1's plant is ready (the flight's first second), for 3 s, longer
+    than the writers' liveliness lease (2 s, docs/qos.md), before they meet. Each vehicle's track
+    of the other then goes stale: past failsafe.position.track_hold_after_s (0.5 s) its radius
+    grows and the vehicle holds its position (track_hold), on both sides of the cut; DDS then
+    reports the other's VehicleState writer not alive; once reconnected they fly on, pass and
+    arrive, with no violation."""
 
     SCENARIO = ROOT / "deploy" / "scenarios" / "swap_head_on_2.yaml"
 
@@ -300,7 +301,7 @@ class HostCutOff(unittest.TestCase):
                         hosts.cut("b")
                         cut["at"] = elapsed
                     elif cut["at"] is not None and cut["back"] is None and \
-                            elapsed > cut["at"] + 2.0:
+                            elapsed > cut["at"] + 3.0:
                         hosts.reconnect("b")
                         cut["back"] = elapsed
 
@@ -322,5 +323,18 @@ class HostCutOff(unittest.TestCase):
                 fs = pos["failsafe"]
                 self.assertGreaterEqual(fs["activations"], 1, (vid, fs))
                 self.assertIn("track_hold", json.dumps(fs), (vid, fs))
+                # DDS saw the other vehicle go: its VehicleState instance missed the reader's
+                # deadline (3 plant periods, docs/qos.md) about every 3 ms of the 3 s cut...
+                events = json.loads((v / "perception.json").read_text())["dds_events"]
+                missed = events.get("requested_deadline_missed", {}).get("VehicleState", 0)
+                self.assertGreater(missed, 500, (vid, events))
+                print(f"vehicle {vid} perception DDS events: {events}")
                 print(f"vehicle {vid}: closest {other['min_distance_m']:.2f} m, final error "
                       f"{plant['final_position_error_m']:.3f} m, position failsafe {fs}")
+            # ...and, on Cyclone DDS (vehicle 2), its writer's 2 s liveliness lease ran out.
+            # Fast DDS 2.9 (vehicle 1) reported no lost writer in the cut, as Fast-DDS issue 4373
+            # describes (a remote writer's liveliness is asserted by any alive writer of the same
+            # kind; fixed in later releases): one reason the failsafe acts on the track's age
+            # instead (docs/multi_vehicle.md).
+            self.assertRegex((tmp / "fleet" / "v2" / "perception.log").read_text(),
+                             r"liveliness_changed on VehicleState: alive \d+ not_alive [1-9]")
