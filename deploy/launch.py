@@ -166,7 +166,8 @@ def parse_args(argv):
         svc, _, vendor = item.partition("=")
         if svc not in a.services or vendor not in VENDORS:
             p.error(f"--vendor-of {item}: expected SERVICE=VENDOR with SERVICE in "
-                    f"{', '.join(SERVICES)} and VENDOR in {', '.join(VENDORS)}")
+                    f"{', '.join(a.services)} (a tool only with its option, e.g. --record) and "
+                    f"VENDOR in {', '.join(VENDORS)}")
         a.vendors[svc] = vendor
     a.only_given = bool(a.only)
     a.only = [s for s in a.only.split(",") if s] or list(a.services)

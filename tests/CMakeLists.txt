@@ -295,6 +295,7 @@ set(BLF_REC_TESTS
   Recording.test_recording_carries_the_scenario_every_service_flew
   Recording.test_export_matches_what_the_plant_published
   Recording.test_foreign_and_truncated_files_are_clear_errors
+  FleetRecording.test_every_vehicle_recorded_to_the_end
   KilledRecorder.test_sigkill_loses_at_most_the_last_flush_interval
   KilledRecorder.test_recorder_fatal_stops_the_flight
   RealTimeRecording.test_nothing_dropped_at_full_rate

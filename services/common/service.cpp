@@ -299,15 +299,25 @@ void Service::publish_status() {
 }
 
 bool Service::plant_finished() {
+  const NodeDecl* self = Topology::standard().node(id_);
+  const bool tool = self != nullptr && self->role == topology::Role::kTool;
+  const std::size_t vehicles = scenario_.vehicles.size();
   msg::ServiceStatus st;
   while (status_reader_->take(st)) {
     const NodeDecl* from = Topology::standard().node(st.service);
     if (from != nullptr && from->role == topology::Role::kClock &&
-        st.scenario_digest == scenario_digest_ && st.vehicle_id == vehicle_id_ &&
+        st.scenario_digest == scenario_digest_ &&
         (st.state == static_cast<std::uint8_t>(ServiceState::kFinished) ||
          st.state == static_cast<std::uint8_t>(ServiceState::kFailed))) {
-      plant_finished_ = true;
+      if (st.vehicle_id == vehicle_id_ && !(tool && vehicles > 1)) plant_finished_ = true;
+      plants_finished_.insert(st.vehicle_id);
     }
+  }
+  if (tool && vehicles > 1) {
+    plant_finished_ = std::all_of(scenario_.vehicles.begin(), scenario_.vehicles.end(),
+                                  [&](const VehicleEntry& v) {
+                                    return plants_finished_.count(static_cast<std::uint32_t>(v.id));
+                                  });
   }
   return plant_finished_;
 }

@@ -14,6 +14,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -135,7 +136,8 @@ class Service {
   void update_failsafe(FailsafeState state, double t_s);
   // Writes <out>/<name>.json: `stats` plus the event counters.
   void write_stats(nlohmann::json stats) const;
-  // True once plant_sim has published FINISHED or FAILED (the run is over).
+  // True once plant_sim has published FINISHED or FAILED (the run is over): this vehicle's, or
+  // for a tool (which serves every vehicle, docs/multi_vehicle.md) every vehicle's.
   bool plant_finished();
   // After a service's last lockstep step: stays (serving retransmissions of its last samples)
   // until the plant has finished, a stop is requested, or the input timeout passes.
@@ -167,6 +169,7 @@ class Service {
   std::unique_ptr<bus::Writer<msg::ServiceStatus>> status_writer_;
   std::unique_ptr<bus::Reader<msg::ServiceStatus>> status_reader_;
   bool plant_finished_ = false;
+  std::set<std::uint32_t> plants_finished_;  // vehicles whose plant finished (for a tool)
   ServiceState state_ = ServiceState::kStarting;
   std::uint64_t heartbeat_ = 0;
   FailsafeState failsafe_ = FailsafeState::kNone;

@@ -160,6 +160,30 @@ class Recording(unittest.TestCase):
         self.assertIn(S1.read_text(), out)
 
 
+class FleetRecording(unittest.TestCase):
+    """One recorder for a flight of four vehicles (docs/multi_vehicle.md): every vehicle's every
+    state and command, until the last vehicle's plant has finished."""
+
+    def test_every_vehicle_recorded_to_the_end(self):
+        with tempfile.TemporaryDirectory(prefix="blf_rec_fleet_") as tmp:
+            out = pathlib.Path(tmp)
+            rc, log = launch(out, 0, "--vendor", "cyclonedds", "--set", "duration_s=3",
+                             scenario=ROOT / "deploy" / "scenarios" / "circle_swap_4.yaml")
+            self.assertEqual(rc, 0, log)
+            stats = json.loads((out / "v1" / "metrics.json").read_text())["services"]["recorder"]
+            steps = json.loads((out / "v1" / "metrics.json").read_text())["sim_steps"]
+            for topic in ("VehicleState", "RotorCommand"):
+                t = stats["topics"][topic]
+                self.assertEqual(t["missing"], 0, topic)
+                self.assertEqual(t["received"], t["recorded"], topic)
+                # One writer per vehicle; the plant publishes every step, the mixer every step
+                # but the last (docs/architecture.md).
+                self.assertEqual(len(t["writers"]), 4, (topic, t["writers"]))
+            self.assertEqual(stats["topics"]["VehicleState"]["received"], 4 * steps)
+            rc, info = rec("info", out / "v1" / "recording.mcap")
+            self.assertEqual(rc, 0, info)
+
+
 class KilledRecorder(unittest.TestCase):
     def test_sigkill_loses_at_most_the_last_flush_interval(self):
         with tempfile.TemporaryDirectory(prefix="blf_kill_") as tmp:
