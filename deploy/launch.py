@@ -285,6 +285,17 @@ def discovery_profiles(a):
     return paths
 
 
+def end_child(proc, grace_s):
+    """SIGTERM a child of ours by PID, SIGKILL it after `grace_s`; it is reaped either way."""
+    if proc.poll() is None:
+        proc.terminate()
+    try:
+        proc.wait(timeout=grace_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
 LIBC = ctypes.CDLL("libc.so.6", use_errno=True)  # loaded here: the child must not load it
 
 
@@ -442,7 +453,7 @@ class Launcher:
         log = open(self.out / f"{name}.log", "w")
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
                                 preexec_fn=die_with_parent)
-        self.helpers.append(proc)
+        self.helpers.append((proc, log))
         deadline = time.monotonic() + 10.0
         while time.monotonic() < deadline and proc.poll() is None:
             if ready_text in (self.out / f"{name}.log").read_text(errors="replace"):
@@ -473,15 +484,9 @@ class Launcher:
 
     def stop_helpers(self):
         """After every participant (they deregister from RouDi), the newest first."""
-        for proc in reversed(self.helpers):
-            if proc.poll() is not None:
-                continue
-            proc.terminate()
-            try:
-                proc.wait(timeout=10.0)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        for proc, log in reversed(self.helpers):
+            end_child(proc, 10.0)
+            log.close()
 
     def start(self, monitor=True):
         """`monitor`: start the status monitor and the helpers (the first vehicle's launcher
@@ -761,13 +766,7 @@ class Launcher:
         for log in self.logs.values():
             log.close()
         for mon in self.monitors:
-            if mon.poll() is None:
-                mon.send_signal(signal.SIGTERM)
-            try:
-                mon.wait(timeout=5.0)
-            except subprocess.TimeoutExpired:
-                mon.kill()
-                mon.wait()
+            end_child(mon, 5.0)
         self.check_shm()
 
     def check_shm(self):
@@ -877,7 +876,8 @@ def fleet_metrics(fleet, rc):
 
 def fly_fleet(a, first, ids):
     """One launcher per vehicle (docs/multi_vehicle.md), on one domain; the first one also runs
-    the status monitor, the helpers (RouDi, the discovery server) and the tools. A failure anywhere stops every vehicle."""
+    the status monitor, the helpers (RouDi, the discovery server) and the tools. A failure
+    anywhere stops every vehicle."""
     if a.kills or a.restarts or a.stops:
         say("--kill, --restart and --stop are not supported with vehicles: yet "
             "(docs/multi_vehicle.md)")
