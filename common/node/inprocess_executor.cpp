@@ -116,10 +116,12 @@ void InProcessExecutor::route(std::size_t from, const Outbox& out, std::int64_t 
   });
 }
 
-void InProcessExecutor::run() {
+std::uint64_t InProcessExecutor::steps() const {
   const Scenario& s = *groups_.front().s;
-  const double plant_hz = s.rates.plant_hz;
-  const auto steps = static_cast<std::uint64_t>(std::llround(s.duration_s * plant_hz));
+  return static_cast<std::uint64_t>(std::llround(s.duration_s * s.rates.plant_hz));
+}
+
+void InProcessExecutor::begin() {
   for (std::size_t v = 0; v < groups_.size(); ++v) {
     const StepContext start{0, 0.0, false, 0, groups_[v].vehicle_id};
     for (auto& n : groups_[v].nodes) {
@@ -128,35 +130,60 @@ void InProcessExecutor::run() {
       n->outbox().clear();
     }
   }
-  for (std::uint64_t k = 0; k <= steps; ++k) {
-    const double t = plant_step_time(k, plant_hz);
-    const std::int64_t ns = fault::to_ns(t);
-    for (std::size_t v = 0; v < groups_.size(); ++v) {
-      NodeLinks* clock = groups_[v].clock;
-      clock->node().emit({k, t, false, ns, groups_[v].vehicle_id}, clock->outbox());
-      if (k < steps) route(v, clock->outbox(), ns, false, k);  // at the last step no one runs
-      clock->outbox().clear();
+}
+
+void InProcessExecutor::emit(std::uint64_t k, const std::function<void(const Outbox&)>& sent) {
+  const double t = plant_step_time(k, groups_.front().s->rates.plant_hz);
+  const std::int64_t ns = fault::to_ns(t);
+  for (std::size_t v = 0; v < groups_.size(); ++v) {
+    NodeLinks* clock = groups_[v].clock;
+    clock->node().emit({k, t, false, ns, groups_[v].vehicle_id}, clock->outbox());
+    if (sent) sent(clock->outbox());
+    if (k < steps()) route(v, clock->outbox(), ns, false, k);  // at the last step no one runs
+    clock->outbox().clear();
+  }
+}
+
+void InProcessExecutor::give_peer(const msg::VehicleState& m, std::uint64_t k) {
+  const auto topic = static_cast<std::size_t>(bus::TopicId::kVehicleState);
+  for (Group& g : groups_) {
+    if (g.vehicle_id == m.vehicle_id) continue;  // its own state is not a peer's
+    for (NodeLinks* n : g.peer_readers[topic]) {
+      if (n->accept(m, static_cast<long long>(k)) == Rejection::kNone) n->push(m, 0, true);
     }
-    if (k < steps) {
-      for (std::size_t v = 0; v < groups_.size(); ++v) {
-        const StepContext ctx{k, t, false, ns, groups_[v].vehicle_id};
-        for (auto& n : groups_[v].nodes) {
-          if (n.get() == groups_[v].clock || k % static_cast<std::uint64_t>(n->spec().divisor) != 0)
-            continue;
-          n->run(ctx, ns);
-          route(v, n->outbox(), ns, false, k);
-          n->outbox().clear();
-        }
+  }
+}
+
+bool InProcessExecutor::advance(std::uint64_t k) {
+  const double t = plant_step_time(k, groups_.front().s->rates.plant_hz);
+  const std::int64_t ns = fault::to_ns(t);
+  if (k < steps()) {
+    for (std::size_t v = 0; v < groups_.size(); ++v) {
+      const StepContext ctx{k, t, false, ns, groups_[v].vehicle_id};
+      for (auto& n : groups_[v].nodes) {
+        if (n.get() == groups_[v].clock || k % static_cast<std::uint64_t>(n->spec().divisor) != 0)
+          continue;
+        n->run(ctx, ns);
+        route(v, n->outbox(), ns, false, k);
+        n->outbox().clear();
       }
     }
-    bool more = true;
-    for (std::size_t v = 0; v < groups_.size(); ++v) {
-      NodeLinks* clock = groups_[v].clock;
-      more = clock->run({k, t, false, ns, groups_[v].vehicle_id}, ns) && more;
-      route(v, clock->outbox(), ns, false, k);
-      clock->outbox().clear();
-    }
-    if (!more) break;
+  }
+  bool more = true;
+  for (std::size_t v = 0; v < groups_.size(); ++v) {
+    NodeLinks* clock = groups_[v].clock;
+    more = clock->run({k, t, false, ns, groups_[v].vehicle_id}, ns) && more;
+    route(v, clock->outbox(), ns, false, k);
+    clock->outbox().clear();
+  }
+  return more;
+}
+
+void InProcessExecutor::run() {
+  begin();
+  for (std::uint64_t k = 0; k <= steps(); ++k) {
+    emit(k);
+    if (!advance(k)) break;
   }
 }
 

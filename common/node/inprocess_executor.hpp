@@ -7,6 +7,7 @@
 // emits first, then every vehicle's consumers run, then every clock steps; a topic with peers=
 // also goes to those nodes of the other vehicles.
 #include <array>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -37,6 +38,16 @@ class InProcessExecutor {
   InProcessExecutor(std::vector<Vehicle> vehicles, const Topology& topology = Topology::standard());
   // Runs until a clock is done (the scenario's duration, or a divergence).
   void run();
+  // The same, step by step, for one vehicle in a process of its own with the other vehicles
+  // elsewhere (docs/multi_vehicle.md, "One process per vehicle"): begin() hands out the missions;
+  // at plant step k (0 .. steps()), emit(k) has every clock emit (`sent` sees what they emitted),
+  // give_peer() hands in another vehicle's sample, and advance(k) runs the consumers and steps the
+  // clocks; it returns false once a clock is done.
+  void begin();
+  void emit(std::uint64_t k, const std::function<void(const Outbox&)>& sent = {});
+  void give_peer(const msg::VehicleState& m, std::uint64_t k);
+  bool advance(std::uint64_t k);
+  std::uint64_t steps() const;
   // Injected faults per faulty link.
   std::vector<LinkReport> fault_report() const;
   // Samples refused at the readers (node/input_check.hpp), over every node.

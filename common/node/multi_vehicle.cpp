@@ -38,11 +38,7 @@ MultiVehicleSimulation::MultiVehicleSimulation(const Scenario& s) {
 void MultiVehicleSimulation::observe(std::size_t v, StepRecord& r) {
   positions_m_[v] = r.state->position_m;
   if (on_step_) {
-    const PositionStage& p = vehicles_[v]->position.stage();
-    r.position_terms = &p.terms();
-    r.fq_hat = p.fq_hat();
-    r.setpoint = &p.setpoint();
-    r.position = &p;
+    add_position_terms(r, vehicles_[v]->position.stage());
     on_step_(v, r);
   }
   if (v + 1 != vehicles_.size()) return;
@@ -62,6 +58,34 @@ void MultiVehicleSimulation::run(
     const std::function<void(std::size_t, const StepRecord&)>& on_step) {
   on_step_ = on_step;
   executor_->run();
+}
+
+void add_position_terms(StepRecord& r, const PositionStage& p) {
+  r.position_terms = &p.terms();
+  r.fq_hat = p.fq_hat();
+  r.setpoint = &p.setpoint();
+  r.position = &p;
+}
+
+OneVehicleFlight::OneVehicleFlight(const Scenario& s, std::size_t index,
+                                   std::function<void(const StepRecord&)> on_step)
+    : s_((index < s.vehicles.size() && !s.estimator.enabled)
+             ? vehicle_scenario(s, index)
+             : throw std::invalid_argument(
+                   s.estimator.enabled
+                       ? "estimator.enabled: the state estimator is not flown with several "
+                         "vehicles yet"
+                       : "vehicle index out of the scenario's vehicles: list")),
+      on_step_(std::move(on_step)),
+      plant_([this](StepRecord& r) {
+        if (!on_step_) return;
+        add_position_terms(r, position_.stage());
+        on_step_(r);
+      }) {
+  std::vector<node::InProcessExecutor::Vehicle> group{
+      {&s_, {&plant_, &perception_, &position_, &attitude_, &mixer_}}};
+  executor_ = std::make_unique<node::InProcessExecutor>(std::move(group));
+  plant_.publish_truth();  // after configure(), which the executor ran
 }
 
 long MultiVehicleSimulation::pair_violation_steps() const {

@@ -69,6 +69,38 @@ class MultiVehicleSimulation {
   std::unique_ptr<node::InProcessExecutor> executor_;
 };
 
+// One vehicle of a multi-vehicle scenario flown in a process of its own, the others elsewhere
+// (docs/multi_vehicle.md, "One process per vehicle"): vehicle `index`'s five nodes on the
+// in-process executor, stepped by the caller. Its own VehicleState goes out through emit()'s
+// callback; the others' come in through give_peer(). Its plant computes the shared obstacles'
+// truth itself. Stepped in lockstep with every peer's state of each step, it flies bit for bit
+// as the vehicle does in MultiVehicleSimulation.
+class OneVehicleFlight {
+ public:
+  // Throws std::invalid_argument as MultiVehicleSimulation does, or if `index` is out of range.
+  OneVehicleFlight(const Scenario& s, std::size_t index,
+                   std::function<void(const StepRecord&)> on_step = {});
+  OneVehicleFlight(const OneVehicleFlight&) = delete;
+  OneVehicleFlight& operator=(const OneVehicleFlight&) = delete;
+
+  const Scenario& scenario() const { return s_; }
+  const RunMetrics& metrics() const { return plant_.metrics(); }
+  node::InProcessExecutor& executor() { return *executor_; }
+
+ private:
+  Scenario s_;
+  std::function<void(const StepRecord&)> on_step_;
+  nodes::PlantNode plant_;
+  nodes::PerceptionNode perception_;
+  nodes::PositionNode position_;
+  nodes::AttitudeNode attitude_;
+  nodes::MixerNode mixer_;
+  std::unique_ptr<node::InProcessExecutor> executor_;
+};
+
+// A plant step's record with the position controller's terms (the trajectory file's columns).
+void add_position_terms(StepRecord& r, const PositionStage& p);
+
 // metrics.json of a multi-vehicle in-process run: each vehicle's plant metrics (the shared
 // obstacles and the others, as obstacles), every pair, and the totals.
 nlohmann::json multi_vehicle_metrics_json(const MultiVehicleSimulation& sim);

@@ -36,6 +36,10 @@ class PlantNode : public node::Node {
   const PlantStage& stage() const { return *plant_; }
   // Plant steps of the run: the clock runs k = 0 .. steps().
   long long steps() const { return steps_; }
+  // After configure(): publish the shared obstacles' truth even if this is not the first
+  // vehicle's plant. A vehicle flown in a process of its own computes the same samples the first
+  // vehicle's plant sends the others in one process (docs/multi_vehicle.md).
+  void publish_truth() { publishes_truth_ = true; }
 
  private:
   const Scenario* s_ = nullptr;

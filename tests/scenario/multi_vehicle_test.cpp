@@ -3,7 +3,11 @@
 // spheres, and not deadlock: every vehicle reaches its goal. Flown in-process in lockstep.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <memory>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "node/multi_vehicle.hpp"
 
@@ -64,6 +68,59 @@ TEST(MultiVehicle, SameFlightSameBits) {
   a.run();
   b.run();
   EXPECT_EQ(multi_vehicle_metrics_json(a).dump(), multi_vehicle_metrics_json(b).dump());
+}
+
+// One vehicle per process (blf_vehicle): each vehicle's nodes alone, the others' states handed
+// in at each step as the bus would deliver them, fly every vehicle bit for bit as one process
+// with all of them does (the noise draws, the shared obstacles' truth and the tracks included).
+TEST(MultiVehicle, OneVehicleFlightsTradingStatesFlyAsTheFleetInOneProcess) {
+  const Scenario s = load_scenario(kDir + "/circle_swap_4.yaml", {"duration_s=5"});
+  using Rows = std::vector<std::array<double, 6>>;
+  auto row = [](const StepRecord& r) {
+    const QuadState& x = *r.state;
+    return std::array<double, 6>{x.position_m.x(),   x.position_m.y(),   x.position_m.z(),
+                                 x.velocity_m_s.x(), x.velocity_m_s.y(), x.velocity_m_s.z()};
+  };
+  std::vector<Rows> fleet(s.vehicles.size()), alone(s.vehicles.size());
+  MultiVehicleSimulation sim(s);
+  sim.run([&](std::size_t v, const StepRecord& r) { fleet[v].push_back(row(r)); });
+
+  std::vector<std::unique_ptr<OneVehicleFlight>> flights;
+  for (std::size_t v = 0; v < s.vehicles.size(); ++v) {
+    flights.push_back(std::make_unique<OneVehicleFlight>(
+        s, v, [&, v](const StepRecord& r) { alone[v].push_back(row(r)); }));
+    flights.back()->executor().begin();
+  }
+  const std::uint64_t steps = flights[0]->executor().steps();
+  bool more = true;
+  for (std::uint64_t k = 0; k <= steps && more; ++k) {
+    std::vector<msg::VehicleState> sent;
+    for (auto& f : flights) {
+      f->executor().emit(k, [&](const node::Outbox& out) {
+        out.for_each([&](const auto& m) {
+          if constexpr (std::is_same_v<std::decay_t<decltype(m)>, msg::VehicleState>)
+            sent.push_back(m);
+        });
+      });
+    }
+    for (auto& f : flights) {
+      if (k < steps) {
+        for (const msg::VehicleState& m : sent) f->executor().give_peer(m, k);
+      }
+    }
+    for (auto& f : flights) more = f->executor().advance(k) && more;
+  }
+  for (std::size_t v = 0; v < s.vehicles.size(); ++v) {
+    ASSERT_EQ(alone[v].size(), fleet[v].size()) << "vehicle " << s.vehicles[v].id;
+    long differ = 0;
+    for (std::size_t i = 0; i < fleet[v].size(); ++i) differ += alone[v][i] != fleet[v][i];
+    EXPECT_EQ(differ, 0) << "vehicle " << s.vehicles[v].id << ": rows differ";
+    const RunMetrics &a = flights[v]->metrics(), &b = sim.metrics(v);
+    EXPECT_EQ(a.final_position_error_m, b.final_position_error_m);
+    ASSERT_EQ(a.obstacles.size(), b.obstacles.size());
+    for (std::size_t o = 0; o < a.obstacles.size(); ++o)  // the others, as obstacles, included
+      EXPECT_EQ(a.obstacles[o].min_distance_m, b.obstacles[o].min_distance_m) << o;
+  }
 }
 
 TEST(MultiVehicle, RefusesTheEstimatorAndOneVehicle) {
