@@ -120,6 +120,13 @@ def parse_args(argv):
                    help="Fast DDS discovery through Debian's fast-discovery-server (package "
                         "fastdds-tools) on 127.0.0.1, port 11811 + DOMAIN, which the launcher "
                         "starts and stops by PID; Fast DDS services only (docs/dds.md)")
+    p.add_argument("--vehicle-processes", action="store_true",
+                   help="with vehicles: one process per vehicle (blf_vehicle: its five nodes "
+                        "in-process, DDS between the vehicles) instead of five services per "
+                        "vehicle (docs/multi_vehicle.md)")
+    p.add_argument("--vehicle-vendor", action="append", default=[], metavar="ID=VENDOR",
+                   help="with --vehicle-processes: vehicle ID on VENDOR (repeatable; the others "
+                        "on --vendor)")
     p.add_argument("--rt-priority", type=int, default=0, metavar="P",
                    help="real time: run the flight's services SCHED_FIFO at priority P (1-98, "
                         "through chrt; needs CAP_SYS_NICE); off by default")
@@ -222,6 +229,26 @@ def parse_args(argv):
                 "topics only, and DDS-Security refuses a writer on rt/blf/* (docs/ros2.md)")
     if a.secure is not None and len(set(a.vendors.values())) > 1:
         p.error("--secure with services on both vendors: " + MIXED_SECURE_REASON)
+    a.vehicle_vendors = {}
+    for item in a.vehicle_vendor:
+        vid, _, vendor = item.partition("=")
+        if not vid.isdigit() or vendor not in VENDORS:
+            p.error(f"--vehicle-vendor {item}: expected ID=VENDOR with VENDOR in "
+                    f"{', '.join(VENDORS)}")
+        a.vehicle_vendors[int(vid)] = vendor
+    if a.vehicle_vendors and not a.vehicle_processes:
+        p.error("--vehicle-vendor needs --vehicle-processes (else --vendor-of SERVICE=VENDOR)")
+    if a.vehicle_processes:
+        given = [o for o, on in (("--record", a.record), ("--bridge", a.bridge is not None),
+                                 ("--ros2-mirror", a.ros2_mirror), ("--secure", a.secure),
+                                 ("--fault", a.fault), ("--vendor-of", a.vendor_of),
+                                 ("--only", a.only_given), ("--kill", a.kill),
+                                 ("--restart", a.restart), ("--stop", a.stop),
+                                 ("--transport shm", a.transport == "shm"),
+                                 ("--rt-priority", a.rt_priority), ("--pin", a.pin)) if on]
+        if given:
+            p.error(f"--vehicle-processes with {', '.join(given)}: not with one process per "
+                    "vehicle yet (only VehicleState is on the bus; docs/multi_vehicle.md)")
     if a.discovery_server:
         if set(a.vendors.values()) != {"fastdds"}:
             p.error("--discovery-server with a Cyclone DDS service: " + DISCOVERY_SERVER_REASON)
@@ -845,33 +872,109 @@ def say(text):
 SEVERITY = {0: 0, 1: 1, 2: 4, 3: 3, 4: 5, 130: 6}  # which exit code of a fleet's wins
 
 
-def fleet_metrics(fleet, rc):
+def fleet_metrics(a, outs, vendors, rc):
     """<out>/metrics.json of a multi-vehicle flight: each vehicle's summary (its own
-    v<ID>/metrics.json has the rest) and every pair, from the plants' metrics of the other
-    vehicles as obstacles (id 1000 + their id; both plants of a pair measure the same steps)."""
+    v<ID>/metrics.json, `outs[id]`, has the rest) and every pair, from the plants' metrics of the
+    other vehicles as obstacles (id 1000 + their id; both plants of a pair measure the same
+    steps)."""
     vehicles, pairs = {}, {}
-    for launcher in fleet:
-        f = launcher.out / "metrics.json"
+    for vid, out in outs.items():
+        f = out / "metrics.json"
         m = json.loads(f.read_text()) if f.exists() else {}
-        vehicles[str(launcher.vehicle)] = {
+        vehicles[str(vid)] = {
             k: m.get(k) for k in ("final_position_error_m", "time_to_goal_s", "safety_violations",
                                   "diverged", "diverged_reason", "real_time_factor")}
         for o in m.get("obstacles", []):
             if o["id"] < 1000:
                 continue
-            key = tuple(sorted((launcher.vehicle, o["id"] - 1000)))
+            key = tuple(sorted((vid, o["id"] - 1000)))
             p = pairs.setdefault(key, {"vehicles": list(key), "min_distance_m": None,
                                        "safety_radius_m": o["safety_radius_m"],
                                        "violation_steps": 0})
             d = o["min_distance_m"]
             p["min_distance_m"] = d if p["min_distance_m"] is None else min(p["min_distance_m"], d)
             p["violation_steps"] = max(p["violation_steps"], o["violation_steps"])
-    merged = {"scenario": fleet[0].a.scenario, "mode": fleet[0].a.mode,
-              "vendors": fleet[0].a.vendors, "launcher_exit_code": rc, "vehicles": vehicles,
+    merged = {"scenario": a.scenario, "mode": a.mode, "vendors": vendors,
+              "launcher_exit_code": rc, "vehicles": vehicles,
               "pairs": [pairs[k] for k in sorted(pairs)],
               "pair_violation_steps": sum(p["violation_steps"] for p in pairs.values())}
-    path = pathlib.Path(fleet[0].a.out) / "metrics.json"
+    path = pathlib.Path(a.out) / "metrics.json"
     path.write_text(json.dumps(merged, indent=2) + "\n")
+
+
+def fly_vehicle_processes(a, first, ids):
+    """--vehicle-processes: one blf_vehicle per vehicle (its five nodes in one process, DDS
+    between the vehicles; docs/multi_vehicle.md), each into <out>/v<ID>/. A failure of one stops
+    the others."""
+    exe = first.bin / "blf_vehicle"
+    if not exe.exists():
+        sys.exit(f"launch: {exe} not found; build first (deploy/build.sh) or pass --bin-dir")
+    vendors = {vid: a.vehicle_vendors.get(vid, a.vendor) for vid in ids}
+    unknown = set(a.vehicle_vendors) - set(ids)
+    if unknown:
+        say(f"--vehicle-vendor: no vehicle {', '.join(map(str, sorted(unknown)))} in the "
+            f"scenario (vehicles {', '.join(map(str, ids))})")
+        return 2
+    if a.discovery_server and set(vendors.values()) != {"fastdds"}:
+        say("--discovery-server with a Cyclone DDS vehicle: " + DISCOVERY_SERVER_REASON)
+        return 2
+    interrupted = []
+    signal.signal(signal.SIGINT, lambda *_: interrupted.append(1))
+    signal.signal(signal.SIGTERM, lambda *_: interrupted.append(1))
+    procs, logs, outs = {}, [], {}
+    rc = 0
+    try:
+        first.start_helpers()
+        for vid in ids:
+            out = pathlib.Path(a.out) / f"v{vid}"
+            out.mkdir(parents=True, exist_ok=True)
+            (out / "metrics.json").unlink(missing_ok=True)
+            outs[vid] = out
+            log = open(out / "blf_vehicle.log", "w")
+            logs.append(log)
+            cmd = [str(exe), "--scenario", a.scenario, "--vehicle-id", str(vid), "--vendor",
+                   vendors[vid], "--mode", a.mode, "--out", str(out), "--domain", str(a.domain),
+                   "--input-timeout", str(a.input_timeout)]
+            for s in a.set:
+                cmd += ["--set", s]
+            procs[vid] = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
+                                          env=first.env, preexec_fn=die_with_parent)
+        say("started " + ", ".join(f"vehicle {v} (pid {p.pid}, {vendors[v]})"
+                                   for v, p in procs.items()))
+        codes = {}
+        while len(codes) < len(procs) and not interrupted:
+            for vid, proc in procs.items():
+                if vid not in codes and proc.poll() is not None:
+                    codes[vid] = proc.returncode
+                    if proc.returncode not in (0, 1):
+                        tail = (outs[vid] / "blf_vehicle.log").read_text(errors="replace")
+                        say(f"vehicle {vid} exited with code {proc.returncode}:\n    " +
+                            "\n    ".join(tail.splitlines()[-3:]))
+            if any(c not in (0, 1) for c in codes.values()):
+                break
+            time.sleep(0.1)
+        rc = max(codes.values(), key=lambda r: SEVERITY.get(r, 5)) if codes else 130
+        if interrupted:
+            say("interrupted; stopping every vehicle")
+            rc = 130
+        elif rc not in (0, 1) and len(codes) < len(procs):
+            rc = 4  # one failed: the others are stopped
+    except RuntimeError as e:
+        say(str(e))
+        rc = 4
+    finally:
+        for proc in procs.values():
+            end_child(proc, 10.0)
+        first.stop_helpers()
+        for log in logs:
+            log.close()
+    fleet_metrics(a, outs, {str(v): vendors[v] for v in ids}, rc)
+    for vid in ids:
+        lines = (outs[vid] / "blf_vehicle.log").read_text(errors="replace").splitlines()
+        ends = [l for l in lines if l.startswith("simulated ") or l.startswith("final ")]
+        print(f"vehicle {vid}: " + "; ".join(ends), flush=True)
+    say(f"done, exit code {rc}; outputs in {a.out} (one folder per vehicle)")
+    return rc
 
 
 def fly_fleet(a, first, ids):
@@ -940,7 +1043,8 @@ def fly_fleet(a, first, ids):
         for launcher in fleet:
             if not launcher.merge_metrics(rc) and rc == 0:
                 rc = 2
-        fleet_metrics(fleet, rc)
+        fleet_metrics(a, {launcher.vehicle: launcher.out for launcher in fleet},
+                      fleet[0].a.vendors, rc)
     for launcher in fleet:
         launcher.print_summary()
     say(f"done, exit code {rc}; outputs in {a.out} (one folder per vehicle)")
@@ -958,6 +1062,11 @@ def main(argv):
     vehicles = launcher.validate()
     if launcher.keystore is not None:
         launcher.make_keystore()
+    if a.vehicle_processes and not vehicles:
+        say("--vehicle-processes needs a scenario with vehicles: (docs/multi_vehicle.md)")
+        return 2
+    if a.vehicle_processes:
+        return fly_vehicle_processes(a, launcher, vehicles)
     if vehicles:
         return fly_fleet(a, launcher, vehicles)
 

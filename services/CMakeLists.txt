@@ -12,6 +12,11 @@ target_link_libraries(blf_service PUBLIC blf_bus blf_runtime blf_outputs blf_nod
 add_executable(blf_inprocess inprocess_runner/main.cpp)
 target_link_libraries(blf_inprocess PRIVATE blf_outputs CLI11::CLI11 spdlog::spdlog blf_warnings)
 
+# One vehicle's five nodes in one process, DDS only between the vehicles (docs/multi_vehicle.md).
+add_executable(blf_vehicle vehicle/main.cpp)
+target_link_libraries(blf_vehicle PRIVATE blf_outputs blf_bus blf_runtime CLI11::CLI11
+                                          spdlog::spdlog blf_warnings)
+
 # One executable per flight node of the manifest ("// @node NAME ID clock|node" in
 # idl/blf_msgs.idl), each from services/NAME/main.cpp.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/idl/blf_msgs.idl)
