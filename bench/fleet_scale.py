@@ -17,7 +17,7 @@ Bounded: each flight has a timeout, the whole run stops stepping after --budget-
 (the counting rules). Writes <out>/fleet_scale.json and <out>/fleet_scale.png.
 
 Usage: bench/fleet_scale.py [--vehicles 1,2,4,8,16] [--duration-s 2] [--vendor cyclonedds]
-       [--discovery-server]
+       [--discovery-server] [--vehicle-processes]
        [--domain 190] [--budget-s 600] [--out bench/results/fleet_scale]
 Exit 0 when every flight flew; 1 if one failed; 2 on bad arguments or no root.
 """
@@ -108,8 +108,12 @@ def fly(n, a, domain, out):
            "--input-timeout", "90"]
     if a.discovery_server:
         cmd.append("--discovery-server")
+    if a.vehicle_processes:
+        cmd.append("--vehicle-processes")
     row = {"vehicles": n, "vendor": a.vendor, "duration_s": a.duration_s,
-           "discovery": "server" if a.discovery_server else "unicast peers"}
+           "discovery": "server" if a.discovery_server else "unicast peers",
+           "deployment": "one process per vehicle" if a.vehicle_processes
+           else "five services per vehicle"}
     with Counter(domain, 11811 + domain if a.discovery_server else None) as counter:
         t0 = time.monotonic()
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -133,6 +137,10 @@ def fly(n, a, domain, out):
         row["error"] = "".join((said or lines)[-6:])
         return row
     m = json.loads(first.read_text())
+    if a.vehicle_processes:  # no "ready" line: each process measures its own discovery
+        ready_s = max(json.loads((out / f"fleet_{n}" / f"v{k}" / "metrics.json").read_text())
+                      .get("discovery_s", 0.0) for k in range(1, n + 1)) if n > 1 else None
+        row["discovery_s"] = round(ready_s, 2) if ready_s is not None else None
     cpu = usage.ru_utime + usage.ru_stime
     row.update(real_time_factor=round(m["real_time_factor"], 3),
                cpu_s_per_vehicle_per_sim_s=round(cpu / n / a.duration_s, 3),
@@ -160,8 +168,8 @@ def plot(rows, path):
         ax.set_title(label, fontsize=10)
         ax.grid(alpha=0.3)
     fig.suptitle(f"bench/fleet_scale.py: {ok[0]['vendor'] if ok else ''} "
-                 f"({ok[0]['discovery'] if ok else ''}), lockstep, UDP on loopback, "
-                 f"{os.cpu_count()} cores")
+                 f"({ok[0]['discovery'] if ok else ''}, {ok[0]['deployment'] if ok else ''}), "
+                 f"lockstep, UDP on loopback, {os.cpu_count()} cores")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 
@@ -176,6 +184,8 @@ def main(argv):
     p.add_argument("--discovery-server", action="store_true",
                    help="Fast DDS through the launcher's --discovery-server (needs --vendor "
                         "fastdds)")
+    p.add_argument("--vehicle-processes", action="store_true",
+                   help="one process per vehicle (the launcher's --vehicle-processes)")
     p.add_argument("--budget-s", type=float, default=600.0)
     p.add_argument("--out", default=str(ROOT / "bench" / "results" / "fleet_scale"))
     a = p.parse_args(argv)
@@ -185,6 +195,8 @@ def main(argv):
         p.error(f"--vehicles {a.vehicles}: expected counts such as 1,2,4")
     if any(not 1 <= c <= 16 for c in counts) or not 0 < a.duration_s <= 60:
         p.error("--vehicles: 1 to 16 each; --duration-s: (0, 60]")
+    if a.vehicle_processes and min(counts) < 2:
+        p.error("--vehicle-processes: from 2 vehicles (a vehicles: list has 2 to 16)")
     if a.discovery_server and a.vendor != "fastdds":
         p.error("--discovery-server needs --vendor fastdds")
     if os.geteuid() != 0:

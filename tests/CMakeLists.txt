@@ -172,7 +172,9 @@ set_tests_properties(distributed.LockstepSharedMemory.test_fastdds
 # and on Fast DDS through its Discovery Server (docs/dds.md).
 blf_python_tests(test_multi_vehicle distributed 400
   LockstepFleet.test_fastdds LockstepFleet.test_cyclonedds LockstepFleet.test_mixed
-  LockstepFleet.test_fastdds_discovery_server
+  LockstepFleet.test_fastdds_discovery_server LockstepFleet.test_vehicle_processes_mixed
+  RealTimeVehicleProcesses.test_circle_swap_8
+  VehicleProcessRefusals.test_what_one_process_per_vehicle_does_not_do_is_exit_2
   DiscoveryServer.test_without_a_working_server_nothing_is_discovered
   DiscoveryServer.test_refused_with_a_cyclone_dds_service
   FleetServices.test_a_service_flies_a_vehicle_of_the_scenario

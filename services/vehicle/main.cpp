@@ -182,6 +182,7 @@ int fly(const Options& o) {
   spdlog::info("vehicle {} on {}, {} mode, scenario {}, domain {}, {} other vehicles", own,
                o.vendor, o.mode, scenario.name, o.domain, peers.count());
 
+  const std::int64_t discovery_start = runtime::monotonic_ns();
   // Every other vehicle's writer and reader matched, and this process's own (both vendors match
   // a writer with a reader of the same participant).
   const auto others = static_cast<int>(peers.count()) + 1;
@@ -198,6 +199,7 @@ int fly(const Options& o) {
     runtime::sleep_until_ns(runtime::monotonic_ns() + 10'000'000);
   }
 
+  const double discovery_s = static_cast<double>(runtime::monotonic_ns() - discovery_start) * 1e-9;
   node::InProcessExecutor& exec = flight.executor();
   const std::uint64_t steps = exec.steps();
   std::deque<msg::VehicleState> sent;  // the last two states published
@@ -279,6 +281,7 @@ int fly(const Options& o) {
   j["vehicle_id"] = own;
   j["deployment"] = {{"kind", "one process per vehicle"}, {"vendor", o.vendor}};
   j["peer_states_received"] = peers.received();
+  j["discovery_s"] = discovery_s;  // from the participant to every other vehicle matched
   if (lockstep) {
     j["waiting_for_peers_s"] = static_cast<double>(waited_ns) * 1e-9;
   } else {

@@ -24,8 +24,8 @@ DEPLOYMENTS = {
 }
 
 
-def launch(out, *extra, timeout=400, env=None):
-    cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"), str(SCENARIO), "--out", str(out),
+def launch(out, *extra, timeout=400, env=None, scenario=SCENARIO):
+    cmd = [sys.executable, str(ROOT / "deploy" / "launch.py"), str(scenario), "--out", str(out),
            "--domain", str(fresh_domain()), "--bin-dir", str(BIN), "--quiet", *extra]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     return r.returncode, r.stdout + r.stderr
@@ -76,6 +76,27 @@ class LockstepFleet(unittest.TestCase):
     def test_mixed(self):
         self.fly("mixed")
 
+    def test_vehicle_processes_mixed(self):
+        # One process per vehicle (blf_vehicle), vehicles 3 and 7 on Fast DDS, 1 and 5 on Cyclone.
+        out = pathlib.Path(self.tmp.name) / "vehicle_processes"
+        rc, log = launch(out, "--vehicle-processes", "--vendor", "cyclonedds", "--vehicle-vendor",
+                         "3=fastdds", "--vehicle-vendor", "7=fastdds",
+                         *[x for kv in SETS for x in ("--set", kv)])
+        self.assertEqual(rc, 0, log)
+        pids = [int(p) for p in re.findall(r"\(pid (\d+),", log)]
+        self.assertEqual(len(pids), 4, log)  # one process per vehicle
+        for pid in pids:
+            self.assertFalse(alive(pid), f"pid {pid} left running\n{log}")
+        fleet = json.loads((out / "metrics.json").read_text())
+        self.assertEqual(fleet["vendors"], {"1": "cyclonedds", "3": "fastdds", "5": "cyclonedds",
+                                            "7": "fastdds"})
+        self.assertEqual(len(fleet["pairs"]), 6)
+        self.assertEqual(fleet["pair_violation_steps"], 0)
+        for vid in ("1", "3", "5", "7"):
+            got = (out / f"v{vid}" / "trajectory.csv").read_bytes()
+            self.assertEqual(got, (self.ref / f"trajectory_v{vid}.csv").read_bytes(),
+                             f"vehicle {vid} differs from in-process")
+
     def test_fastdds_discovery_server(self):
         self.fly("discovery_server")
         out = pathlib.Path(self.tmp.name) / "discovery_server"
@@ -86,6 +107,55 @@ class LockstepFleet(unittest.TestCase):
         self.assertIn(f"<port>{port}</port>", client)
         self.assertIn("<discoveryProtocol>CLIENT</discoveryProtocol>", client)
         self.assertNotIn("initialPeersList", client)
+
+
+class RealTimeVehicleProcesses(unittest.TestCase):
+    """The circle swap of the acceptance in real time: 8 vehicles, one process each
+    (blf_vehicle), through 4 shared obstacles, on Cyclone DDS (docs/multi_vehicle.md)."""
+
+    def test_circle_swap_8(self):
+        with tempfile.TemporaryDirectory(prefix="blf_fleet_rt_") as tmp:
+            out = pathlib.Path(tmp)
+            rc, log = launch(out, "--vehicle-processes", "--vendor", "cyclonedds", "--mode",
+                             "realtime", timeout=300,
+                             scenario=ROOT / "deploy" / "scenarios" / "circle_swap_8.yaml")
+            self.assertEqual(rc, 0, log)
+            for pid in [int(p) for p in re.findall(r"\(pid (\d+),", log)]:
+                self.assertFalse(alive(pid), f"pid {pid} left running\n{log}")
+            fleet = json.loads((out / "metrics.json").read_text())
+            self.assertEqual(len(fleet["pairs"]), 28)
+            self.assertEqual(fleet["pair_violation_steps"], 0)
+            for p in fleet["pairs"]:
+                self.assertGreater(p["min_distance_m"], p["safety_radius_m"], p)
+            for vid in range(1, 9):
+                m = json.loads((out / f"v{vid}" / "metrics.json").read_text())
+                self.assertEqual(m["mode"], "realtime")
+                self.assertFalse(m["diverged"], (vid, m["diverged_reason"]))
+                self.assertEqual(m["safety_violations"], 0, vid)  # shared obstacles and the others
+                self.assertLessEqual(m["final_position_error_m"], 0.3, vid)  # its goal tolerance
+                # Real time held: at most 5 % of the 40 001 plant steps late.
+                self.assertLess(m["loop"]["missed_deadlines"], 2000, (vid, m["loop"]))
+                print(f"vehicle {vid}: final error {m['final_position_error_m']:.3f} m, "
+                      f"{m['loop']}, {m['peer_states_received']} states of the others")
+            print("closest pair:", min(p["min_distance_m"] for p in fleet["pairs"]))
+
+
+class VehicleProcessRefusals(unittest.TestCase):
+    def test_what_one_process_per_vehicle_does_not_do_is_exit_2(self):
+        tmp = tempfile.TemporaryDirectory(prefix="blf_fleet_refuse_")
+        self.addCleanup(tmp.cleanup)
+        cases = [(["--vehicle-processes", "--record"], "not with one process per vehicle"),
+                 (["--vehicle-processes", "--vehicle-vendor", "9=fastdds"], "no vehicle 9"),
+                 (["--vehicle-vendor", "3=fastdds"], "needs --vehicle-processes")]
+        for extra, words in cases:
+            rc, log = launch(pathlib.Path(tmp.name), *extra, timeout=60)
+            self.assertEqual(rc, 2, (extra, log))
+            self.assertIn(words, log, extra)
+            self.assertNotIn("(pid ", log)
+        rc, log = launch(pathlib.Path(tmp.name), "--vehicle-processes", timeout=60,
+                         scenario=ROOT / "deploy" / "scenarios" / "s1_stationary.yaml")
+        self.assertEqual(rc, 2, log)
+        self.assertIn("needs a scenario with vehicles:", log)
 
 
 class DiscoveryServer(unittest.TestCase):
