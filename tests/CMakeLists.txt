@@ -343,11 +343,14 @@ blf_python_tests(test_netns netns 60 ${BLF_NETNS_TESTS}
   DIRECTORY netns ENVIRONMENT "BLF_NFQ_DELAY=${BLF_NFQ_DELAY}")
 # Each test has its own namespaces (named by PID), but one measures latency: not side by side.
 # Four vehicles on three hosts (docs/multi_vehicle.md): 20 services across a bridge.
+# Fast DDS's Discovery Server across two hosts (docs/dds.md).
 blf_python_tests(test_netns netns 240 MultiHost.test_four_vehicles_on_three_hosts_with_a_cut
   HostCutOff.test_a_cut_off_vehicle_and_the_other_both_hold
+  DiscoveryServerHosts.test_two_hosts_discover_through_the_server
   DIRECTORY netns ENVIRONMENT "BLF_NFQ_DELAY=${BLF_NFQ_DELAY}")
 foreach(t ${BLF_NETNS_TESTS} MultiHost.test_four_vehicles_on_three_hosts_with_a_cut
-          HostCutOff.test_a_cut_off_vehicle_and_the_other_both_hold)
+          HostCutOff.test_a_cut_off_vehicle_and_the_other_both_hold
+          DiscoveryServerHosts.test_two_hosts_discover_through_the_server)
   set_tests_properties(netns.${t} PROPERTIES RESOURCE_LOCK blf_netns)
 endforeach()
 # A real-time flight: the machine to itself (as the RealTime tests).

@@ -310,6 +310,38 @@ class NetnsPair:
         env["SKIP_DEFAULT_XML_FILE"] = "1"
         return env
 
+    def start_discovery_server(self, side, port=11811, timeout=10.0):
+        """Fast DDS's Discovery Server (docs/dds.md) in namespace `side`, on its veth address,
+        and every side's Fast DDS profile turned into the server's client (no initial peers):
+        the project's own deploy/dds files with that address in place of 127.0.0.1."""
+        exe = shutil.which("fast-discovery-server")
+        if exe is None:
+            raise NetnsUnavailable("fast-discovery-server not found (Debian fastdds-tools)")
+        dds = ROOT / "deploy" / "dds"
+        server = self.workdir / "fastdds_discovery_server.xml"
+        server.write_text((dds / "fastdds_discovery_server.xml").read_text()
+                          .replace("127.0.0.1", self.ip[side])
+                          .replace("<port>11811</port>", f"<port>{port}</port>"))
+        client = (dds / "fastdds_discovery_client.xml").read_text()
+        for s in self.ns:
+            path = self.workdir / f"fastdds_client_{s}.xml"
+            # The server's address first, then this side's own for everything else.
+            text = client.replace("<address>127.0.0.1</address>\n                      <port>11811",
+                                  f"<address>{self.ip[side]}</address>\n"
+                                  f"                      <port>{port}")
+            path.write_text(text.replace("127.0.0.1", self.ip[s]))
+            self.env_files[s] = (self.env_files[s][0], path)
+        env = {k: v for k, v in os.environ.items() if k != "FASTRTPS_DEFAULT_PROFILES_FILE"}
+        env["SKIP_DEFAULT_XML_FILE"] = "1"
+        log = self.workdir / "fast-discovery-server.log"
+        proc = self.start("fast-discovery-server", side, [exe, "-x", server], log, env=env)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and proc.popen.poll() is None:
+            if "Server is running" in log.read_text(errors="replace"):
+                return proc
+            time.sleep(0.05)
+        raise RuntimeError("fast-discovery-server did not come up:\n" + proc.tail())
+
     # ---- packet faults ----------------------------------------------------------------------
     def delay(self, side, delay_ms, loss=0.0, seed=1, queue=231, match=("-p", "udp"),
               max_seconds=60.0):

@@ -273,6 +273,49 @@ class HostCounter:
         return n
 
 
+class DiscoveryServerHosts(unittest.TestCase):
+    """Fast DDS's Discovery Server across hosts (docs/dds.md): the server in host a's namespace
+    on its veth address; every service on both hosts its client, with no initial peers. Two
+    vehicles head-on, one per host, in lockstep: bitwise the in-process flight."""
+
+    SCENARIO = ROOT / "deploy" / "scenarios" / "swap_head_on_2.yaml"
+    SETS = ["duration_s=4"]
+
+    def test_two_hosts_discover_through_the_server(self):
+        fast = {s: "fastdds" for s in nh.SERVICES}
+        with tempfile.TemporaryDirectory(prefix="blf_ds_hosts_") as tmp:
+            tmp = pathlib.Path(tmp)
+            ref = tmp / "inprocess"
+            subprocess.run([str(nh.BIN / "blf_inprocess"), str(self.SCENARIO), "--out", str(ref),
+                            *[a for kv in self.SETS for a in ("--set", kv)]],
+                           check=True, capture_output=True)
+            with nh.NetnsHosts(tmp, sides=("a", "b")) as hosts:
+                server = hosts.start_discovery_server("a")
+                for side in ("a", "b"):
+                    client = hosts.dds_env(side)["FASTRTPS_DEFAULT_PROFILES_FILE"]
+                    text = pathlib.Path(client).read_text()
+                    self.assertIn("<discoveryProtocol>CLIENT</discoveryProtocol>", text)
+                    self.assertNotIn("initialPeersList", text)
+                    self.assertIn(f"<address>{hosts.ip['a']}</address>", text)  # the server
+                codes, failures = nh.fly_fleet(
+                    hosts, tmp / "fleet", self.SCENARIO, domain=nh.fresh_domain(),
+                    placement={1: "a", 2: "b"}, vendors={1: fast, 2: fast}, sets=self.SETS,
+                    timeout=120.0)
+                self.assertIn(f"UDPv4:[{hosts.ip['a']}]:11811",
+                              (tmp / "fast-discovery-server.log").read_text())
+                self.assertIsNone(server.popen.poll(), "the server stopped during the flight")
+            self.assertEqual(failures, [], "\n".join(failures))
+            self.assertEqual(codes, {1: 0, 2: 0})
+            self.assertFalse(nh._alive(server.pid), "the server was left running")
+            for vid in (1, 2):
+                got = nh.rows_of(tmp / "fleet" / f"v{vid}" / "trajectory.csv")
+                want = nh.rows_of(ref / f"trajectory_v{vid}.csv")
+                cols = list(got[0].keys())
+                self.assertEqual(len(got), len(want), vid)
+                differ = sum(1 for g, w in zip(got, want) if [g[c] for c in cols] != [w[c] for c in cols])
+                self.assertEqual(differ, 0, f"vehicle {vid}: {differ} rows differ from in-process")
+
+
 class HostCutOff(unittest.TestCase):
     """Two vehicles head-on on two hosts in real time (docs/multi_vehicle.md): host b is cut off
     the switch 1 s after vehicle 1's plant is ready (the flight's first second), for 3 s, longer
