@@ -941,8 +941,14 @@ def fly_vehicle_processes(a, first, ids):
                                           env=first.env, preexec_fn=die_with_parent)
         say("started " + ", ".join(f"vehicle {v} (pid {p.pid}, {vendors[v]})"
                                    for v, p in procs.items()))
-        codes = {}
+        codes, shown = {}, time.monotonic()
         while len(codes) < len(procs) and not interrupted:
+            if not a.quiet and time.monotonic() - shown >= 5.0:  # the first vehicle's progress
+                shown = time.monotonic()
+                lines = (outs[ids[0]] / "blf_vehicle.log").read_text(errors="replace").splitlines()
+                t_now = [l.split("] ")[-1] for l in lines if "] t = " in l]
+                if t_now:
+                    say(t_now[-1])
             for vid, proc in procs.items():
                 if vid not in codes and proc.poll() is not None:
                     codes[vid] = proc.returncode

@@ -217,7 +217,7 @@ int fly(const Options& o) {
   long missed_deadlines = 0;
   std::int64_t max_late_ns = 0, waited_ns = 0;
   exec.begin();
-  std::int64_t start = runtime::monotonic_ns(), next = start;
+  std::int64_t start = runtime::monotonic_ns(), next = start, last_progress = start;
   for (std::uint64_t k = 0; k <= steps && !runtime::stop_requested(); ++k) {
     if (!lockstep && k > 0) {
       runtime::sleep_until_ns(next);
@@ -268,6 +268,10 @@ int fly(const Options& o) {
       for (const msg::VehicleState& m : in) exec.give_peer(m, k);
     }
     if (!exec.advance(k)) break;
+    if ((k & 1023) == 0 && runtime::monotonic_ns() - last_progress > 5'000'000'000) {
+      last_progress = runtime::monotonic_ns();  // progress, every 5 s at most (the launcher's)
+      spdlog::info("t = {:.2f} / {:.1f} s", static_cast<double>(k) / r.plant_hz, s.duration_s);
+    }
     next += period;
     if (!lockstep && runtime::monotonic_ns() > next) ++missed_deadlines;
   }

@@ -41,9 +41,12 @@ class LockstepFleet(unittest.TestCase):
     def tearDownClass(cls):
         cls.tmp.cleanup()
 
-    def fly(self, deployment):
+    def fly(self, deployment, sets=SETS):
+        """`sets` other than SETS: against an in-process flight of its own."""
         out = pathlib.Path(self.tmp.name) / deployment
-        rc, log = launch(out, *DEPLOYMENTS[deployment], *[x for kv in SETS for x in ("--set", kv)])
+        ref = self.ref if sets == SETS else inprocess_reference(
+            SCENARIO, pathlib.Path(self.tmp.name) / f"inprocess_{deployment}", *sets)
+        rc, log = launch(out, *DEPLOYMENTS[deployment], *[x for kv in sets for x in ("--set", kv)])
         self.assertEqual(rc, 0, log)
         pids = [int(p) for p in re.findall(r"\(pid (\d+),", log)]
         self.assertEqual(len(pids), 20, log)  # five services for each of four vehicles
@@ -61,7 +64,7 @@ class LockstepFleet(unittest.TestCase):
             self.assertEqual(v["safety_violations"], 0, vid)
             # Bitwise: every column the plant writes, at every row, as the in-process flight.
             got = rows(out / f"v{vid}" / "trajectory.csv")
-            want = rows(self.ref / f"trajectory_v{vid}.csv")
+            want = rows(ref / f"trajectory_v{vid}.csv")
             cols = list(got[0].keys())
             self.assertEqual(len(got), len(want))
             differ = sum(1 for a, b in zip(got, want) if [a[c] for c in cols] != [b[c] for c in cols])
@@ -98,7 +101,7 @@ class LockstepFleet(unittest.TestCase):
                              f"vehicle {vid} differs from in-process")
 
     def test_fastdds_discovery_server(self):
-        self.fly("discovery_server")
+        self.fly("discovery_server", sets=["duration_s=4"])  # (they meet at 2-5 s: shorter)
         out = pathlib.Path(self.tmp.name) / "discovery_server"
         # The server listened on loopback at the flight's port, and every service was its client.
         server_log = (out / "v1" / "fast-discovery-server.log").read_text()
