@@ -67,15 +67,25 @@ void add_position_terms(StepRecord& r, const PositionStage& p) {
   r.position = &p;
 }
 
+namespace {
+
+// vehicle_scenario(s, index), once `s` is one a vehicle of its own can fly.
+Scenario checked_vehicle_scenario(const Scenario& s, std::size_t index) {
+  if (s.estimator.enabled) {
+    throw std::invalid_argument(
+        "estimator.enabled: the state estimator is not flown with several vehicles yet");
+  }
+  if (index >= s.vehicles.size()) {
+    throw std::invalid_argument("vehicle index out of the scenario's vehicles: list");
+  }
+  return vehicle_scenario(s, index);
+}
+
+}  // namespace
+
 OneVehicleFlight::OneVehicleFlight(const Scenario& s, std::size_t index,
                                    std::function<void(const StepRecord&)> on_step)
-    : s_((index < s.vehicles.size() && !s.estimator.enabled)
-             ? vehicle_scenario(s, index)
-             : throw std::invalid_argument(
-                   s.estimator.enabled
-                       ? "estimator.enabled: the state estimator is not flown with several "
-                         "vehicles yet"
-                       : "vehicle index out of the scenario's vehicles: list")),
+    : s_(checked_vehicle_scenario(s, index)),
       on_step_(std::move(on_step)),
       plant_([this](StepRecord& r) {
         if (!on_step_) return;

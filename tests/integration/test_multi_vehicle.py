@@ -1,6 +1,8 @@
 """Many vehicles on DDS (docs/multi_vehicle.md): deploy/launch.sh reads the vehicles from the
-scenario and starts the five services once per vehicle, all on one domain; every vehicle's
-flight in lockstep equals the in-process one bit for bit, on Fast DDS, Cyclone DDS and mixed."""
+scenario and starts the five services once per vehicle, all on one domain, or one process per
+vehicle (--vehicle-processes); every vehicle's flight in lockstep equals the in-process one bit
+for bit, on Fast DDS, Cyclone DDS and mixed, and through Fast DDS's Discovery Server. The circle
+swap of 8 vehicles flies in real time with one process per vehicle."""
 import json
 import os
 import pathlib
