@@ -2,16 +2,19 @@
 """Scale benchmark of multi-vehicle flights (docs/multi_vehicle.md): 1, 2, 4, 8 and 16 vehicles
 swapping through a circle (circle_swap_8.yaml's vehicle, controllers and 4 shared obstacles,
 with N vehicles on the 6 m circle), each flown distributed in lockstep through deploy/launch.py
-on one vendor, five services per vehicle on UDP over loopback.
+on one vendor, five services per vehicle on UDP over loopback, or with --vehicle-processes one
+process per vehicle (blf_vehicle; from 2 vehicles), or with --discovery-server through Fast
+DDS's Discovery Server.
 
 Per N it measures:
 - the lockstep real-time factor (the first vehicle's plant; every plant advances together);
 - CPU per vehicle: user + system time of the launcher and everything it started (wait4 of the
   launcher's whole tree), over N and the simulated seconds;
-- discovery time: from the launcher's start to its "all N vehicles ready" line;
-- DDS traffic per vehicle: UDP packets and bytes to the flight domain's ports on lo, counted by
-  two iptables rules that the benchmark adds and removes (nothing else is counted), over N and
-  the simulated seconds.
+- discovery time: from the launcher's start to its "all N vehicles ready" line (one process
+  per vehicle: the slowest vehicle's own, from its participant to every other vehicle matched);
+- DDS traffic per vehicle: UDP packets and bytes to the flight domain's ports on lo (and the
+  discovery server's), counted by iptables rules that the benchmark adds and removes (nothing
+  else is counted), over N and the simulated seconds.
 
 Bounded: each flight has a timeout, the whole run stops stepping after --budget-s. Needs root
 (the counting rules). Writes <out>/fleet_scale.json and <out>/fleet_scale.png.
