@@ -166,7 +166,9 @@ class BitFlips(RogueWriters):
             self.assertAlmostEqual(m["duration_s"], 8.0, delta=0.01)
 
     def test_realtime_flight_ends_and_no_service_crashes(self):
-        m, out, log = self.fly("realtime", "cyclonedds", "--set", "duration_s=3",
+        # 6 s, not 3: most flipped ObstacleTracks name no obstacle of the flight and are ignored,
+        # not refused; in 3 s position_control once refused none (seen 2026-12-22, in CI).
+        m, out, log = self.fly("realtime", "cyclonedds", "--set", "duration_s=6",
                                *REALTIME_S1_OFF_PATH, expect_rc=(0, 1),
                                rogues=[(t, "bitflip") for t in BITFLIP_TOPICS])
         self.check_survived(m, out)
