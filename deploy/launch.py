@@ -250,8 +250,8 @@ def parse_args(argv):
             p.error(f"--vehicle-processes with {', '.join(given)}: not with one process per "
                     "vehicle yet (only VehicleState is on the bus; docs/multi_vehicle.md)")
     if a.discovery_server:
-        if set(a.vendors.values()) != {"fastdds"}:
-            p.error("--discovery-server with a Cyclone DDS service: " + DISCOVERY_SERVER_REASON)
+        if set(a.vendors.values()) | set(a.vehicle_vendors.values()) != {"fastdds"}:
+            p.error("--discovery-server with a Cyclone DDS service or vehicle: " + DISCOVERY_SERVER_REASON)
         if a.secure is not None or a.transport != "udp":
             p.error("--discovery-server is for UDP flights without --secure (the secure and the "
                     "shared-memory profiles have no server client: not tried)")
@@ -306,8 +306,7 @@ def discovery_profiles(a):
         text = text.replace(f"<port>{DISCOVERY_SERVER_PORT}</port>", f"<port>{port}</port>")
         path = pathlib.Path(a.out).resolve() / "dds" / f"fastdds_discovery_{role}.xml"
         path.parent.mkdir(parents=True, exist_ok=True)
-        if not path.exists() or path.read_text() != text:
-            path.write_text(text)
+        path.write_text(text)
         paths.append(path)
     return paths
 
@@ -353,7 +352,7 @@ class Launcher:
         self.bin = pathlib.Path(args.bin_dir)
         self.out = pathlib.Path(args.out) / (f"v{vehicle}" if vehicle is not None else "")
         self.sinks = [self]  # the launchers the status monitor feeds (one per vehicle)
-        self.env = dds_environment(args.transport, discovery_profiles(args)[1]
+        self.env = dds_environment(args.transport, args.discovery_profiles[1]
                                    if args.discovery_server else None)
         self.helpers = []  # iox-roudi, fast-discovery-server: started first, stopped last
         self.keystore = pathlib.Path(args.secure).resolve() if args.secure is not None else None
@@ -502,7 +501,7 @@ class Launcher:
             if exe is None:
                 raise RuntimeError("--discovery-server needs fast-discovery-server (Debian "
                                    "package fastdds-tools; deploy/setup.sh installs it)")
-            server, _ = discovery_profiles(self.a)
+            server = self.a.discovery_profiles[0]
             # Its own profile pins it to 127.0.0.1 (the clients' one would make it a client).
             env = dict(os.environ, SKIP_DEFAULT_XML_FILE="1")
             env.pop("FASTRTPS_DEFAULT_PROFILES_FILE", None)
@@ -915,9 +914,6 @@ def fly_vehicle_processes(a, first, ids):
         say(f"--vehicle-vendor: no vehicle {', '.join(map(str, sorted(unknown)))} in the "
             f"scenario (vehicles {', '.join(map(str, ids))})")
         return 2
-    if a.discovery_server and set(vendors.values()) != {"fastdds"}:
-        say("--discovery-server with a Cyclone DDS vehicle: " + DISCOVERY_SERVER_REASON)
-        return 2
     interrupted = []
     signal.signal(signal.SIGINT, lambda *_: interrupted.append(1))
     signal.signal(signal.SIGTERM, lambda *_: interrupted.append(1))
@@ -1064,6 +1060,7 @@ def main(argv):
     pathlib.Path(a.out).mkdir(parents=True, exist_ok=True)
     for stale in ("metrics.json", "plant_metrics.json", "bridge.port"):
         (pathlib.Path(a.out) / stale).unlink(missing_ok=True)
+    a.discovery_profiles = discovery_profiles(a) if a.discovery_server else None
     launcher = Launcher(a)
     vehicles = launcher.validate()
     if launcher.keystore is not None:

@@ -58,6 +58,7 @@ void InProcessExecutor::add_group(const Scenario& s, std::vector<Node*> nodes,
                                   const Topology& topology) {
   Group& g = groups_.emplace_back();
   g.s = &s;
+  steps_ = static_cast<std::uint64_t>(std::llround(s.duration_s * s.rates.plant_hz));
   g.vehicle_id = s.vehicle_id;
   for (Node* n : nodes) n->configure(s);
   // Manifest order: the order a lockstep step runs its consumers in.
@@ -116,11 +117,6 @@ void InProcessExecutor::route(std::size_t from, const Outbox& out, std::int64_t 
   });
 }
 
-std::uint64_t InProcessExecutor::steps() const {
-  const Scenario& s = *groups_.front().s;
-  return static_cast<std::uint64_t>(std::llround(s.duration_s * s.rates.plant_hz));
-}
-
 void InProcessExecutor::begin() {
   for (std::size_t v = 0; v < groups_.size(); ++v) {
     const StepContext start{0, 0.0, false, 0, groups_[v].vehicle_id};
@@ -139,7 +135,7 @@ void InProcessExecutor::emit(std::uint64_t k, const std::function<void(const Out
     NodeLinks* clock = groups_[v].clock;
     clock->node().emit({k, t, false, ns, groups_[v].vehicle_id}, clock->outbox());
     if (sent) sent(clock->outbox());
-    if (k < steps()) route(v, clock->outbox(), ns, false, k);  // at the last step no one runs
+    if (k < steps_) route(v, clock->outbox(), ns, false, k);  // at the last step no one runs
     clock->outbox().clear();
   }
 }
@@ -157,7 +153,7 @@ void InProcessExecutor::give_peer(const msg::VehicleState& m, std::uint64_t k) {
 bool InProcessExecutor::advance(std::uint64_t k) {
   const double t = plant_step_time(k, groups_.front().s->rates.plant_hz);
   const std::int64_t ns = fault::to_ns(t);
-  if (k < steps()) {
+  if (k < steps_) {
     for (std::size_t v = 0; v < groups_.size(); ++v) {
       const StepContext ctx{k, t, false, ns, groups_[v].vehicle_id};
       for (auto& n : groups_[v].nodes) {
@@ -181,7 +177,7 @@ bool InProcessExecutor::advance(std::uint64_t k) {
 
 void InProcessExecutor::run() {
   begin();
-  for (std::uint64_t k = 0; k <= steps(); ++k) {
+  for (std::uint64_t k = 0; k <= steps_; ++k) {
     emit(k);
     if (!advance(k)) break;
   }

@@ -47,7 +47,7 @@ class InProcessExecutor {
   void emit(std::uint64_t k, const std::function<void(const Outbox&)>& sent = {});
   void give_peer(const msg::VehicleState& m, std::uint64_t k);
   bool advance(std::uint64_t k);
-  std::uint64_t steps() const;
+  std::uint64_t steps() const { return steps_; }
   // Injected faults per faulty link.
   std::vector<LinkReport> fault_report() const;
   // Samples refused at the readers (node/input_check.hpp), over every node.
@@ -68,6 +68,7 @@ class InProcessExecutor {
              std::uint64_t step);
 
   std::vector<Group> groups_;
+  std::uint64_t steps_ = 0;  // plant steps of the run: the clocks run k = 0 .. steps_
 };
 
 // Checks `spec` against the manifest; throws std::invalid_argument naming the disagreement.

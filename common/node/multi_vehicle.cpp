@@ -14,8 +14,8 @@ MultiVehicleSimulation::MultiVehicleSimulation(const Scenario& s) {
         "estimator.enabled: the state estimator is not flown with several vehicles yet");
   }
   for (std::size_t v = 0; v < s.vehicles.size(); ++v) {
-    vehicles_.push_back(std::make_unique<Vehicle>(vehicle_scenario(s, v),
-                                                  [this, v](StepRecord& r) { observe(v, r); }));
+    vehicles_.push_back(std::make_unique<VehicleNodes>(
+        vehicle_scenario(s, v), [this, v](StepRecord& r) { observe(v, r); }));
   }
   positions_m_.assign(vehicles_.size(), Vec3::Zero());
   for (std::size_t a = 0; a < s.vehicles.size(); ++a) {
@@ -29,7 +29,7 @@ MultiVehicleSimulation::MultiVehicleSimulation(const Scenario& s) {
   }
   std::vector<node::InProcessExecutor::Vehicle> groups;
   for (auto& v : vehicles_) {
-    groups.push_back({&v->s, {&v->plant, &v->perception, &v->position, &v->attitude, &v->mixer}});
+    groups.push_back(v->group());
   }
   executor_ = std::make_unique<node::InProcessExecutor>(std::move(groups));
 }
@@ -85,17 +85,14 @@ Scenario checked_vehicle_scenario(const Scenario& s, std::size_t index) {
 
 OneVehicleFlight::OneVehicleFlight(const Scenario& s, std::size_t index,
                                    std::function<void(const StepRecord&)> on_step)
-    : s_(checked_vehicle_scenario(s, index)),
-      on_step_(std::move(on_step)),
-      plant_([this](StepRecord& r) {
+    : on_step_(std::move(on_step)), v_(checked_vehicle_scenario(s, index), [this](StepRecord& r) {
         if (!on_step_) return;
-        add_position_terms(r, position_.stage());
+        add_position_terms(r, v_.position.stage());
         on_step_(r);
       }) {
-  std::vector<node::InProcessExecutor::Vehicle> group{
-      {&s_, {&plant_, &perception_, &position_, &attitude_, &mixer_}}};
+  std::vector<node::InProcessExecutor::Vehicle> group{v_.group()};
   executor_ = std::make_unique<node::InProcessExecutor>(std::move(group));
-  plant_.publish_truth();  // after configure(), which the executor ran
+  v_.plant.publish_truth();  // after configure(), which the executor ran
 }
 
 long MultiVehicleSimulation::pair_violation_steps() const {

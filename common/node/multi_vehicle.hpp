@@ -27,6 +27,22 @@ struct PairMetrics {
   long violation_steps = 0;          // plant steps with d_ab < R_ab
 };
 
+// One vehicle's five nodes with the scenario they fly (they keep a pointer to it), and them as a
+// group of the in-process executor.
+struct VehicleNodes {
+  VehicleNodes(Scenario scenario, std::function<void(StepRecord&)> on_step)
+      : s(std::move(scenario)), plant(std::move(on_step)) {}
+  node::InProcessExecutor::Vehicle group() {
+    return {&s, {&plant, &perception, &position, &attitude, &mixer}};
+  }
+  Scenario s;
+  nodes::PlantNode plant;
+  nodes::PerceptionNode perception;
+  nodes::PositionNode position;
+  nodes::AttitudeNode attitude;
+  nodes::MixerNode mixer;
+};
+
 class MultiVehicleSimulation {
  public:
   // Throws std::invalid_argument if `s` has no vehicles: list, or has estimator.enabled (not yet
@@ -50,20 +66,10 @@ class MultiVehicleSimulation {
   bool all_at_goal() const;
 
  private:
-  struct Vehicle {
-    explicit Vehicle(Scenario scenario, std::function<void(StepRecord&)> on_step)
-        : s(std::move(scenario)), plant(std::move(on_step)) {}
-    Scenario s;
-    nodes::PlantNode plant;
-    nodes::PerceptionNode perception;
-    nodes::PositionNode position;
-    nodes::AttitudeNode attitude;
-    nodes::MixerNode mixer;
-  };
   void observe(std::size_t v, StepRecord& r);
 
   std::function<void(std::size_t, const StepRecord&)> on_step_;
-  std::vector<std::unique_ptr<Vehicle>> vehicles_;
+  std::vector<std::unique_ptr<VehicleNodes>> vehicles_;
   std::vector<Vec3> positions_m_;  // of the plant step being observed
   std::vector<PairMetrics> pairs_;
   std::unique_ptr<node::InProcessExecutor> executor_;
@@ -83,18 +89,13 @@ class OneVehicleFlight {
   OneVehicleFlight(const OneVehicleFlight&) = delete;
   OneVehicleFlight& operator=(const OneVehicleFlight&) = delete;
 
-  const Scenario& scenario() const { return s_; }
-  const RunMetrics& metrics() const { return plant_.metrics(); }
+  const Scenario& scenario() const { return v_.s; }
+  const RunMetrics& metrics() const { return v_.plant.metrics(); }
   node::InProcessExecutor& executor() { return *executor_; }
 
  private:
-  Scenario s_;
   std::function<void(const StepRecord&)> on_step_;
-  nodes::PlantNode plant_;
-  nodes::PerceptionNode perception_;
-  nodes::PositionNode position_;
-  nodes::AttitudeNode attitude_;
-  nodes::MixerNode mixer_;
+  VehicleNodes v_;
   std::unique_ptr<node::InProcessExecutor> executor_;
 };
 
