@@ -251,7 +251,8 @@ def parse_args(argv):
                     "vehicle yet (only VehicleState is on the bus; docs/multi_vehicle.md)")
     if a.discovery_server:
         if set(a.vendors.values()) | set(a.vehicle_vendors.values()) != {"fastdds"}:
-            p.error("--discovery-server with a Cyclone DDS service or vehicle: " + DISCOVERY_SERVER_REASON)
+            p.error("--discovery-server with a Cyclone DDS service or vehicle: " +
+                    DISCOVERY_SERVER_REASON)
         if a.secure is not None or a.transport != "udp":
             p.error("--discovery-server is for UDP flights without --secure (the secure and the "
                     "shared-memory profiles have no server client: not tried)")
