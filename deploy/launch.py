@@ -332,6 +332,32 @@ def die_with_parent():
     LIBC.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+def run_child(cmd, **kw):
+    """subprocess.run for the launcher's short jobs (validation, the keystore): a SIGINT or
+    SIGTERM meanwhile is passed on to the child, which is waited for (so that it cleans up, as
+    keystore.sh removes its half-made folder) before the launcher exits with 130."""
+    got, child = [], []
+
+    def forward(signum, _frame):
+        got.append(signum)
+        if child:
+            child[0].send_signal(signum)
+    old = {s: signal.signal(s, forward) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        if got:
+            sys.exit(130)
+        with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              errors="replace", preexec_fn=die_with_parent, **kw) as p:
+            child.append(p)
+            out, err = p.communicate()
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    if got:
+        sys.exit(130)
+    return subprocess.CompletedProcess(cmd, p.returncode, out, err)
+
+
 def scenario_digest(scenario, overrides):
     """The digest every service of this flight puts in ServiceStatus (FNV-1a, 64 bit, of the
     scenario file and each --set override after a NUL; services/common/service.cpp)."""
@@ -439,10 +465,7 @@ class Launcher:
         exe = self.bin / CLOCK
         if not exe.exists():
             sys.exit(f"launch: {exe} not found; build first (deploy/build.sh) or pass --bin-dir")
-        # SIGTERMed with the launcher, as every child (no orphan while it validates).
-        r = subprocess.run(self.common_args(CLOCK, expect=False) + ["--validate"], env=self.env,
-                           capture_output=True, text=True, errors="replace",
-                           preexec_fn=die_with_parent)
+        r = run_child(self.common_args(CLOCK, expect=False) + ["--validate"], env=self.env)
         if r.returncode != 0:
             sys.stderr.write(r.stderr or r.stdout)
             sys.exit(2)
@@ -567,8 +590,7 @@ class Launcher:
         enclave missing for one of this flight's services is an error before anything starts."""
         if not self.keystore.exists():
             self.say(f"making the keystore {self.keystore} (deploy/keystore.sh)")
-            r = subprocess.run([str(ROOT / "deploy" / "keystore.sh"), str(self.keystore)],
-                               capture_output=True, text=True, preexec_fn=die_with_parent)
+            r = run_child([str(ROOT / "deploy" / "keystore.sh"), str(self.keystore)])
             if r.returncode != 0:
                 sys.stderr.write(r.stderr)
                 sys.exit(2)

@@ -377,7 +377,9 @@ class LauncherFailures(unittest.TestCase):
             return found
 
         # A secure launch (it makes a keystore), then shared memory on Cyclone (iox-roudi).
-        moments = [(at, "secure") for at in (0.02, 0.15, 0.4, 0.8, 1.5, 3.0, 5.0)] + \
+        # "half": as soon as keystore.sh has made its temporary folder (the launcher must wait
+        # for it to remove that folder before it exits).
+        moments = [(at, "secure") for at in ("half", 0.02, 0.15, 0.4, 0.8, 1.5, 3.0, 5.0)] + \
                   [(at, "shm") for at in (0.3, 1.0, 2.5)]
         for at, kind in moments:
             with tempfile.TemporaryDirectory(prefix="blf_sigterm_") as tmp:
@@ -392,23 +394,32 @@ class LauncherFailures(unittest.TestCase):
                                      text=True)
                 seen = set()
                 t0 = time.monotonic()
-                while time.monotonic() - t0 < at and p.poll() is None:
+                def waiting():
+                    if at == "half":
+                        return not list(pathlib.Path(tmp).glob(".keystore.*")) and \
+                            time.monotonic() - t0 < 30
+                    return time.monotonic() - t0 < at
+                while waiting() and p.poll() is None:
                     seen |= descendants(p.pid)
-                    time.sleep(0.01)
+                    time.sleep(0.001 if at == "half" else 0.01)
+                if at == "half":
+                    self.assertTrue(list(pathlib.Path(tmp).glob(".keystore.*")),
+                                    "keystore.sh made no temporary folder")
                 p.send_signal(signal.SIGTERM)
                 out, _ = p.communicate(timeout=60)
+                # The launcher waits for keystore.sh to remove its temporary folder.
+                self.assertEqual(list(pathlib.Path(tmp).glob(".keystore.*")), [], at)
                 deadline = time.monotonic() + 10
                 while any(alive(q) for q in seen) and time.monotonic() < deadline:
                     time.sleep(0.05)
                 left = [q for q in seen if alive(q)]
                 self.assertEqual(left, [], f"SIGTERM at {at} s left {left}\n{out}")
-                if at >= 1.5:  # by then the monitor and the five services run (and RouDi)
+                if at != "half" and at >= 1.5:  # by then the monitor and the five services run (and RouDi)
                     self.assertGreaterEqual(len(seen), 6 if kind == "secure" else 7,
                                             f"at {at} s:\n{out}")
                 self.assertIn(p.returncode, (0, 2, 4, 130, -signal.SIGTERM), f"at {at} s:\n{out}")
                 if store.exists():  # made whole, or not at all
                     self.assertTrue((store / "enclaves" / "mixer" / "permissions.p7s").is_file())
-                self.assertEqual(list(pathlib.Path(tmp).glob(".keystore.*")), [], at)
 
     def test_ctrl_c_stops_everything(self):
         with tempfile.TemporaryDirectory(prefix="blf_sigint_") as tmp:
