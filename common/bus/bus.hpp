@@ -85,6 +85,18 @@ class RawReader {
   virtual int matched_writers() const = 0;
 };
 
+// A reader that needs only every `stride`-th plant step of a topic written every step (in
+// lockstep, position_control reads the 1 kHz VehicleState at 200 Hz): only samples with
+// stamp.sim_step % stride == phase reach it, so it does not wake for the others
+// (docs/dds.md, "Step filters"). Fast DDS filters on the writer side when both ends are Fast DDS
+// (those samples are not sent to it), else on the reader's receive path; Cyclone DDS filters on
+// the receive path. Only for topics with a stamp; stride 1 is no filter.
+struct StepFilter {
+  std::uint64_t stride = 1;
+  std::uint64_t phase = 0;  // < stride
+  bool active() const { return stride > 1; }
+};
+
 // DDS-Security (docs/security.md): the files of one enclave of a keystore made by
 // deploy/keystore.sh, as absolute paths. Both vendors use the builtin PKI-DH authentication,
 // access control from the signed governance and permissions, and AES-GCM-GMAC.
@@ -168,8 +180,10 @@ class Participant {
   // used with another type throws BusError.
   virtual std::unique_ptr<RawWriter> make_writer(TopicId topic, const QosProfile& qos,
                                                  std::string_view topic_name = {}) = 0;
+  // Throws BusError for an active `filter` on a topic without a stamp.
   virtual std::unique_ptr<RawReader> make_reader(TopicId topic, const QosProfile& qos,
-                                                 std::string_view topic_name = {}) = 0;
+                                                 std::string_view topic_name = {},
+                                                 StepFilter filter = {}) = 0;
   virtual std::unique_ptr<RawCdrReader> make_cdr_reader(TopicId topic, const QosProfile& qos) = 0;
   virtual std::unique_ptr<RawCdrWriter> make_cdr_writer(TopicId topic, const QosProfile& qos) = 0;
   // Endpoints of a ForeignType on topic `name` (e.g. "rt/blf/odom"). A reader's take() gets no
@@ -208,7 +222,8 @@ class Writer {
 template <class T>
 class Reader {
  public:
-  Reader(Participant& p, const QosProfile& qos) : r_(p.make_reader(TopicOf<T>::id, qos)) {}
+  Reader(Participant& p, const QosProfile& qos, StepFilter filter = {})
+      : r_(p.make_reader(TopicOf<T>::id, qos, {}, filter)) {}
   bool take(T& m) { return r_->take(&m); }
   bool wait(std::chrono::nanoseconds timeout) { return r_->wait(timeout); }
   int matched_writers() const { return r_->matched_writers(); }

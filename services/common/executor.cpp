@@ -4,10 +4,29 @@
 #include <set>
 
 #include "node/inprocess_executor.hpp"
+#include "node/topology.hpp"
 #include "scenario/vehicles.hpp"
 #include "sim/report.hpp"
 
 namespace blf::svc {
+
+namespace {
+
+// Lockstep: an input due every n-th step of a topic written every plant step, on a fault-free
+// link (a latency fault reads step k - L), needs only the samples of its steps; the others are
+// filtered before they wake it (bus.hpp, StepFilter). Not for the other vehicles' inputs, which
+// may run ahead.
+bus::StepFilter step_filter(const Service& s, const node::NodeSpec& node, const node::InputSpec& in,
+                            bool ahead) {
+  if (!s.lockstep() || in.mission || ahead || in.divisor <= 1) return {};
+  const TopicDecl* t = Topology::standard().topic(bus::topic_name(in.topic));
+  if (t == nullptr || t->rate != topology::Rate::kPlant) return {};
+  if (fault::find_link(s.scenario().faults, bus::topic_name(in.topic), node.name) != nullptr)
+    return {};
+  return {static_cast<std::uint64_t>(in.divisor), 0};
+}
+
+}  // namespace
 
 Ports::Ports(Service& s, const node::NodeSpec& spec) {
   for (const node::InputSpec& in : spec.inputs) {
@@ -16,9 +35,10 @@ Ports::Ports(Service& s, const node::NodeSpec& spec) {
     // plant publishes it for all; docs/multi_vehicle.md).
     const bool ahead = s.scenario().vehicles.size() > 1 &&
                        (in.other_vehicles || in.topic == bus::TopicId::kObstacleTruth);
+    const bus::StepFilter filter = step_filter(s, spec, in, ahead);
     bus::with_topic_type(in.topic, [&](const auto* type) {
       using T = std::remove_cv_t<std::remove_pointer_t<decltype(type)>>;
-      inputs.push_back(std::make_unique<TypedInputPort<T>>(s, in, instances, ahead));
+      inputs.push_back(std::make_unique<TypedInputPort<T>>(s, in, instances, ahead, filter));
     });
   }
   for (bus::TopicId out : spec.outputs) {

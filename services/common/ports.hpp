@@ -78,8 +78,10 @@ class TypedInputPort : public InputPort {
   // `ahead`: lockstep, its writers are other vehicles' (docs/multi_vehicle.md), which may be up to
   // a perception period ahead of this node: a sample of a later step is kept for that step, not
   // refused as a forgery.
-  TypedInputPort(Service& s, const node::InputSpec& spec, std::size_t instances, bool ahead)
-      : InputPort(spec, instances), r_(s.reader<T>()), ahead_(ahead) {}
+  // `filter`: lockstep, only the samples of the steps it is due at (bus::StepFilter).
+  TypedInputPort(Service& s, const node::InputSpec& spec, std::size_t instances, bool ahead,
+                 bus::StepFilter filter)
+      : InputPort(spec, instances), r_(s.reader<T>(filter)), ahead_(ahead) {}
   int matched_writers() const override { return r_->matched_writers(); }
   bool wait(std::chrono::nanoseconds timeout) override { return r_->wait(timeout); }
   bool take_one(node::NodeLinks& links, std::int64_t now_ns, bool lockstep,

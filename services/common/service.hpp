@@ -115,8 +115,8 @@ class Service {
     return std::make_unique<bus::Writer<T>>(*participant_, qos(bus::TopicOf<T>::id));
   }
   template <class T>
-  std::unique_ptr<bus::Reader<T>> reader() {
-    return std::make_unique<bus::Reader<T>>(*participant_, qos(bus::TopicOf<T>::id));
+  std::unique_ptr<bus::Reader<T>> reader(bus::StepFilter filter = {}) {
+    return std::make_unique<bus::Reader<T>>(*participant_, qos(bus::TopicOf<T>::id), filter);
   }
 
   // Waits until `matched()` is true, polling; throws ServiceError naming `what` on timeout.

@@ -399,6 +399,66 @@ TEST_P(BusPairTest, OneHopLatency) {
   EXPECT_LT(median, 20'000.0);  // sanity only; numbers go in the report
 }
 
+// The key this test owns, on whichever key the topic has (T may be const).
+template <class T>
+decltype(auto) own_key(T& m) {
+  if constexpr (requires { m.vehicle_id; }) {
+    return (m.vehicle_id);
+  } else {
+    return (m.obstacle_id);
+  }
+}
+
+// A step filter (stride 5, phase 2) passes exactly the samples of its steps, on the writer side
+// or the reader's; a reader without one on the same topic gets every step. For every layout of
+// keys before the stamp (the Fast DDS filter reads the step at a fixed offset).
+template <class T>
+void expect_step_filter(bus::Participant& wp, bus::Participant& rp) {
+  const auto q = lockstep(bus::TopicOf<T>::id);
+  bus::Writer<T> w(wp, q);
+  bus::Reader<T> filtered(rp, q, bus::StepFilter{5, 2});
+  bus::Reader<T> all(rp, q);
+  ASSERT_TRUE(matched(w, filtered) && matched(w, all)) << bus::TopicOf<T>::name;
+  T m{};
+  own_key(m) = unique_id();
+  const std::uint32_t key = own_key(m);
+  const auto ours = [&](const T& s) { return own_key(s) == key; };
+  // Matched both ways: a sample of a passing step (2) comes through to each reader.
+  m.stamp.sim_step = 2;
+  T got{};
+  ASSERT_TRUE(deliver(w, filtered, m, ours, got)) << bus::TopicOf<T>::name;
+  ASSERT_TRUE(take_where(all, ours, got));
+  for (std::uint64_t k = 3; k <= 27; ++k) {
+    m.stamp.sim_step = k;
+    w.write(m);
+  }
+  std::vector<std::uint64_t> every, due;
+  while (every.empty() || every.back() != 27) {
+    ASSERT_TRUE(take_where(all, ours, got)) << bus::TopicOf<T>::name << " after " << every.size();
+    if (got.stamp.sim_step >= 3) every.push_back(got.stamp.sim_step);
+  }
+  while (due.empty() || due.back() != 27) {
+    ASSERT_TRUE(take_where(filtered, ours, got)) << bus::TopicOf<T>::name;
+    if (got.stamp.sim_step >= 3) due.push_back(got.stamp.sim_step);
+  }
+  EXPECT_EQ(every.size(), 25u) << bus::TopicOf<T>::name;
+  EXPECT_EQ(due, (std::vector<std::uint64_t>{7, 12, 17, 22, 27})) << bus::TopicOf<T>::name;
+  // Nothing else comes after the last one.
+  EXPECT_FALSE(take_where(filtered, ours, got, 200ms)) << got.stamp.sim_step;
+}
+
+TEST_P(BusPairTest, StepFilterPassesOnlyItsSteps) {
+  expect_step_filter<msg::VehicleState>(*wp_, *rp_);      // one 4-byte key
+  expect_step_filter<msg::ObstacleTrack>(*wp_, *rp_);     // two
+  expect_step_filter<msg::BarrierClearance>(*wp_, *rp_);  // 4 + 1 bytes
+  expect_step_filter<msg::ObstacleTruth>(*wp_, *rp_);     // obstacle_id only
+}
+
+TEST_P(BusPairTest, StepFilterOnATopicWithoutAStampIsRefused) {
+  const auto q = lockstep(bus::TopicId::kNavigationGoal);
+  EXPECT_THROW(bus::Reader<msg::NavigationGoal>(*rp_, q, bus::StepFilter{5, 0}), bus::BusError);
+}
+
 std::string combo_name(const ::testing::TestParamInfo<Combo>& i) {
   return std::string(bus::vendor_name(std::get<0>(i.param))) + "_to_" +
          bus::vendor_name(std::get<1>(i.param));

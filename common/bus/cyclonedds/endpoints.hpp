@@ -116,15 +116,33 @@ class WriterBase {
   dds_entity_t writer_ = 0;
 };
 
+// A topic filter function of dds_set_topic_filter_and_arg: the step filter (bus.hpp) on the
+// vendor sample V. Runs on Cyclone's receive path, before the sample enters the reader's cache.
+template <class V>
+bool step_filter(const void* sample, void* arg) {
+  const auto* f = static_cast<const StepFilter*>(arg);
+  return static_cast<const V*>(sample)->stamp.sim_step % f->stride == f->phase;
+}
+using TopicFilterFn = bool (*)(const void*, void*);
+
 // A topic, a reader on it, and wait(): a waitset on a read condition over unread samples.
 // Samples taken are removed, so every sample in the cache is unread and one already waiting
-// triggers it at once.
+// triggers it at once. With a `filter_fn`, the reader's own topic entity filters with `filter`
+// (set before the reader exists, as Cyclone asks).
 class ReaderBase {
  public:
   ReaderBase(dds_entity_t pp, const dds_topic_descriptor_t& desc, const std::string& name,
-             const QosProfile& p, const EventHandlerPtr& h)
-      : ctx_{name, h} {
+             const QosProfile& p, const EventHandlerPtr& h, StepFilter filter = {},
+             TopicFilterFn filter_fn = nullptr)
+      : ctx_{name, h}, filter_(filter) {
     topic_ = make_topic(pp, desc, name.c_str());
+    if (filter_fn != nullptr) {
+      const dds_return_t rc = dds_set_topic_filter_and_arg(topic_, filter_fn, &filter_);
+      if (rc != DDS_RETCODE_OK) {
+        dds_delete(topic_);
+        fail("cannot set the step filter of", name.c_str(), rc);
+      }
+    }
     const QosPtr q = make_qos(p, false);
     const ListenerPtr l = make_reader_listener(&ctx_);
     reader_ = dds_create_reader(pp, topic_, q.get(), l.get());
@@ -180,6 +198,7 @@ class ReaderBase {
   }
 
   ListenerCtx ctx_;
+  StepFilter filter_;  // the topic filter's argument: outlives the topic (deleted first)
   dds_entity_t topic_ = 0;
   dds_entity_t reader_ = 0;
   dds_entity_t waitset_ = 0;
@@ -206,8 +225,10 @@ class CycWriter final : public RawWriter, WriterBase {
 template <class T, class V>
 class CycReader final : public RawReader, ReaderBase {
  public:
-  CycReader(dds_entity_t pp, const std::string& name, const QosProfile& p, const EventHandlerPtr& h)
-      : ReaderBase(pp, cyclone::descriptor(static_cast<const T*>(nullptr)), name, p, h) {}
+  CycReader(dds_entity_t pp, const std::string& name, const QosProfile& p, const EventHandlerPtr& h,
+            StepFilter filter)
+      : ReaderBase(pp, cyclone::descriptor(static_cast<const T*>(nullptr)), name, p, h, filter,
+                   filter_fn(filter, name)) {}
 
   bool take(void* msg) override {
     if (!pending_ && !take_valid()) return false;
@@ -232,6 +253,15 @@ class CycReader final : public RawReader, ReaderBase {
       if (n < 0) fail("take failed on", ctx_.topic.c_str(), n);
       if (n == 0) return false;
       if (info.valid_data) return true;
+    }
+  }
+
+  static TopicFilterFn filter_fn(StepFilter filter, const std::string& name) {
+    if (!filter.active()) return nullptr;
+    if constexpr (requires(const V& v) { v.stamp.sim_step; }) {
+      return &step_filter<V>;
+    } else {
+      throw BusError("cyclonedds: a step filter on " + name + ", which has no stamp");
     }
   }
 

@@ -184,11 +184,11 @@ class CycParticipant final : public Participant {
   }
 
   std::unique_ptr<RawReader> make_reader(TopicId topic, const QosProfile& qos,
-                                         std::string_view name) override {
+                                         std::string_view name, StepFilter filter) override {
     switch (topic) {
 #define BLF_CYC_READER(Type, Name) \
   case TopicId::k##Type:           \
-    return endpoint<CycReader<msg::Type, blf_msgs_##Type>, msg::Type>(name, Name, qos);
+    return endpoint<CycReader<msg::Type, blf_msgs_##Type>, msg::Type>(name, Name, qos, filter);
       BLF_FOR_EACH_TOPIC(BLF_CYC_READER)
 #undef BLF_CYC_READER
     }
@@ -249,10 +249,11 @@ class CycParticipant final : public Participant {
  private:
   // An endpoint of type T on `name` (empty: the topic's own name `own`), checked for type
   // mismatches against the endpoints discovered so far.
-  template <class E, class T>
-  std::unique_ptr<E> endpoint(std::string_view name, const char* own, const QosProfile& qos) {
+  template <class E, class T, class... Extra>
+  std::unique_ptr<E> endpoint(std::string_view name, const char* own, const QosProfile& qos,
+                              const Extra&... extra) {
     const std::string n = name.empty() ? std::string(own) : std::string(name);
-    auto e = std::make_unique<E>(pp_, n, qos, handler_);
+    auto e = std::make_unique<E>(pp_, n, qos, handler_, extra...);
     discovery_.local(n, cyclone::descriptor(static_cast<const T*>(nullptr)).m_typename);
     return e;
   }

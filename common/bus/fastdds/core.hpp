@@ -15,6 +15,7 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
@@ -30,6 +31,7 @@
 #include "bus/fastdds/discovery.hpp"
 #include "bus/fastdds/qos_map.hpp"
 #include "bus/fastdds/status.hpp"
+#include "bus/fastdds/step_filter.hpp"
 
 namespace blf::bus::fastdds_impl {
 
@@ -54,11 +56,13 @@ struct Core {
   EventHandler on_event;
   detail::TypeMismatchTracker types;  // has its own lock, never held while calling Fast DDS
   DiscoveryListener discovery{on_event, types};
+  StepFilterFactory step_filters;  // registered on the participant, which it outlives
   dds::DomainParticipant* participant = nullptr;
   dds::Publisher* publisher = nullptr;
   dds::Subscriber* subscriber = nullptr;
   std::mutex mu;  // guards topics and listeners
   std::map<std::string, dds::Topic*, std::less<>> topics;
+  std::map<std::string, dds::ContentFilteredTopic*, std::less<>> filtered_topics;
   std::vector<std::unique_ptr<dds::DataWriterListener>> writer_listeners;
   std::vector<std::unique_ptr<dds::DataReaderListener>> reader_listeners;
   std::string refused_why;  // with DDS-Security: why an endpoint may be refused
@@ -80,6 +84,12 @@ struct Core {
                      (o.security ? " (with DDS-Security: Fast DDS logged why the enclave " +
                                        o.security->dir + " was refused)"
                                  : std::string()));
+    // Before any writer: a writer filters for the readers it discovers only with the factory.
+    if (participant->register_content_filter_factory(kStepFilterClass, &step_filters) !=
+        ReturnCode_t::RETCODE_OK) {
+      destroy();
+      throw BusError("Fast DDS: cannot register the step filter");
+    }
     publisher = participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
     subscriber = participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
     if (publisher == nullptr || subscriber == nullptr) {
@@ -169,14 +179,33 @@ struct Core {
     return w;
   }
 
-  // A DataReader likewise. Not data_available: readers are polled (take/wait), so no callback
-  // per sample.
+  // The content filtered topic of `filter` over `related`, made on first use. Caller holds `mu`.
+  dds::ContentFilteredTopic* filtered_topic(dds::Topic* related, StepFilter filter) {
+    const std::string name = related->get_name() + "/step%" + std::to_string(filter.stride) + "=" +
+                             std::to_string(filter.phase);
+    if (auto it = filtered_topics.find(name); it != filtered_topics.end()) return it->second;
+    dds::ContentFilteredTopic* t = participant->create_contentfilteredtopic(
+        name, related, kStepFilterExpression,
+        {std::to_string(filter.stride), std::to_string(filter.phase)}, kStepFilterClass);
+    if (t == nullptr) throw BusError("Fast DDS: cannot create the filtered topic " + name);
+    filtered_topics.emplace(name, t);
+    return t;
+  }
+
+  // A DataReader likewise, on the filtered topic when `filter` is active. Not data_available:
+  // readers are polled (take/wait), so no callback per sample.
   template <class Msg>
-  dds::DataReader* make_reader(const std::string& name, const QosProfile& qos) {
+  dds::DataReader* make_reader(const std::string& name, const QosProfile& qos,
+                               StepFilter filter = {}) {
+    if constexpr (!requires(const Msg& m) { m.stamp.sim_step; }) {
+      if (filter.active()) throw BusError("Fast DDS: a step filter on " + name + " (no stamp)");
+    }
     dds::DataReader* r = nullptr;
     {
       std::lock_guard lock(mu);
-      dds::Topic* t = topic<Msg>(name);
+      dds::Topic* related = topic<Msg>(name);
+      dds::TopicDescription* t = related;
+      if (filter.active()) t = filtered_topic(related, filter);
       auto* listener =
           reader_listeners.emplace_back(std::make_unique<ReaderListener>(on_event, name)).get();
       const auto mask = dds::StatusMask::subscription_matched()

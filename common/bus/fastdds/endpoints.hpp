@@ -2,6 +2,8 @@
 // Fast DDS backend: the typed endpoints (blf::msg structs) and the raw CDR endpoints (recording
 // and replay), all over the one registered type of cdr_type.hpp. Included by participant.cpp
 // only. write() and take() keep no shared scratch state: each call has its own data object.
+#include <fastdds/dds/core/condition/StatusCondition.hpp>
+#include <fastdds/dds/core/condition/WaitSet.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -66,13 +68,18 @@ class ReaderBase {
  public:
   explicit ReaderBase(std::shared_ptr<Core> core) noexcept : core_(std::move(core)) {}
   ~ReaderBase() {
+    if (waitset_ != nullptr) waitset_->detach_condition(r_->get_statuscondition());
     if (r_ != nullptr) core_->subscriber->delete_datareader(r_);
   }
   ReaderBase(const ReaderBase&) = delete;
   ReaderBase& operator=(const ReaderBase&) = delete;
 
   bool wait_for(std::chrono::nanoseconds timeout) {
-    return r_->wait_for_unread_message(to_duration(timeout));
+    if (waitset_ == nullptr) return r_->wait_for_unread_message(to_duration(timeout));
+    if (r_->get_unread_count() > 0) return true;
+    dds::ConditionSeq active;
+    waitset_->wait(active, to_duration(timeout));
+    return r_->get_unread_count() > 0;
   }
   int matched() const {
     dds::SubscriptionMatchedStatus s;
@@ -89,8 +96,20 @@ class ReaderBase {
   }
 
  protected:
+  // A step-filtered reader waits for DATA_AVAILABLE, which only a sample that enters its history
+  // raises: wait_for_unread_message also wakes for each sample the filter dropped (measured:
+  // docs/dds.md, "Step filters").
+  void wait_on_data_available() {
+    dds::StatusCondition& c = r_->get_statuscondition();
+    c.set_enabled_statuses(dds::StatusMask::data_available());
+    waitset_ = std::make_unique<dds::WaitSet>();
+    if (waitset_->attach_condition(c) != ReturnCode_t::RETCODE_OK)
+      throw BusError("Fast DDS: cannot wait on a filtered reader");
+  }
+
   std::shared_ptr<Core> core_;
   dds::DataReader* r_ = nullptr;  // set by the derived constructor
+  std::unique_ptr<dds::WaitSet> waitset_;
 };
 
 template <class Msg>
@@ -115,9 +134,11 @@ class FastWriter final : public RawWriter, WriterBase {
 template <class Msg>
 class FastReader final : public RawReader, ReaderBase {
  public:
-  FastReader(std::shared_ptr<Core> core, const std::string& name, const QosProfile& qos)
+  FastReader(std::shared_ptr<Core> core, const std::string& name, const QosProfile& qos,
+             StepFilter filter)
       : ReaderBase(std::move(core)) {
-    r_ = core_->make_reader<Msg>(name, qos);
+    r_ = core_->make_reader<Msg>(name, qos, filter);
+    if (filter.active()) wait_on_data_available();
   }
 
   bool take(void* msg) override {

@@ -48,11 +48,11 @@ class FastParticipant final : public Participant {
   }
 
   std::unique_ptr<RawReader> make_reader(TopicId topic, const QosProfile& qos,
-                                         std::string_view name) override {
+                                         std::string_view name, StepFilter filter) override {
     switch (topic) {
 #define BLF_FAST_READER(Type, Name) \
   case TopicId::k##Type:            \
-    return std::make_unique<FastReader<msg::Type>>(core_, or_default(name, Name), qos);
+    return std::make_unique<FastReader<msg::Type>>(core_, or_default(name, Name), qos, filter);
       BLF_FOR_EACH_TOPIC(BLF_FAST_READER)
 #undef BLF_FAST_READER
     }
