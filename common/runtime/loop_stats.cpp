@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <numeric>
 #include <string>
@@ -51,13 +52,32 @@ nlohmann::json Samples::quantiles_ms() const {
   return {{"percent", percent}, {"ms", ms}};
 }
 
-ContextSwitches read_context_switches() {
-  ContextSwitches c;
-  std::ifstream in("/proc/self/status");
+namespace {
+
+void add_context_switches(const std::filesystem::path& status, ContextSwitches& c) {
+  std::ifstream in(status);
+  if (!in) return;
+  ++c.threads;
   for (std::string line; std::getline(in, line);) {
     const auto value = [&] { return std::strtol(line.c_str() + line.find(':') + 1, nullptr, 10); };
-    if (line.rfind("voluntary_ctxt_switches:", 0) == 0) c.voluntary = value();
-    if (line.rfind("nonvoluntary_ctxt_switches:", 0) == 0) c.involuntary = value();
+    if (line.rfind("voluntary_ctxt_switches:", 0) == 0) c.voluntary += value();
+    if (line.rfind("nonvoluntary_ctxt_switches:", 0) == 0) c.involuntary += value();
+  }
+}
+
+}  // namespace
+
+ContextSwitches read_context_switches() {
+  ContextSwitches c;
+  add_context_switches("/proc/self/status", c);
+  return c;
+}
+
+ContextSwitches read_all_threads_context_switches() {
+  ContextSwitches c;
+  std::error_code ec;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task", ec)) {
+    add_context_switches(task.path() / "status", c);  // a thread may end meanwhile: skipped
   }
   return c;
 }

@@ -43,11 +43,15 @@ class LoopStats {
   std::vector<std::pair<std::string, Samples>> ages_;
 };
 
-// This process's context switches so far (/proc/self/status; zeros if unreadable): a wake-up per
-// blocking wait is voluntary, a preemption involuntary (issue 13: wake-ups per step).
+// Context switches so far (zeros if unreadable): a wake-up per blocking wait is voluntary, a
+// preemption involuntary (issue 13: wake-ups per step).
 struct ContextSwitches {
   long voluntary = 0, involuntary = 0;
+  int threads = 0;  // how many threads were summed
 };
+// The main thread's (/proc/self/status counts the thread-group leader only): the node's loop.
 ContextSwitches read_context_switches();
+// Every live thread's (/proc/self/task/*/status): the loop and the middleware's threads.
+ContextSwitches read_all_threads_context_switches();
 
 }  // namespace blf::runtime

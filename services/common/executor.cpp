@@ -244,6 +244,11 @@ nlohmann::json Executor::stats() const {
   j["loop"] = loop_.to_json();
   j["rejected_samples"] = node::rejections_to_json(links_.rejected());
   for (auto& [k, v] : extra_.items()) j[k] = v;
+  // What each reader took (refused samples included), and its step filter (docs/dds.md).
+  for (const auto& in : ports_.inputs) {
+    j["inputs"][bus::topic_name(in->spec().topic)] = {{"taken", in->taken()},
+                                                      {"step_filter", in->filter().stride}};
+  }
   for (const auto& l : links_.links()) {
     if (l->channel() != nullptr) {
       j["faults"][bus::topic_name(l->spec().topic)] =

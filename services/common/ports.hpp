@@ -14,8 +14,8 @@ namespace blf::svc {
 
 class InputPort {
  public:
-  InputPort(const node::InputSpec& spec, std::size_t instances)
-      : spec_(spec), newest_step_(instances, -1) {}
+  InputPort(const node::InputSpec& spec, std::size_t instances, bus::StepFilter filter)
+      : spec_(spec), filter_(filter), newest_step_(instances, -1) {}
   virtual ~InputPort() = default;
   const node::InputSpec& spec() const { return spec_; }
   virtual int matched_writers() const = 0;
@@ -30,6 +30,9 @@ class InputPort {
   // (-1: unknown), which bounds the stamps accepted.
   virtual bool take_one(node::NodeLinks& links, std::int64_t now_ns, bool lockstep,
                         long long step) = 0;
+  // The reader's step filter (stride 1: none), and the samples taken from it so far.
+  bus::StepFilter filter() const { return filter_; }
+  long taken() const { return taken_; }
   // Takes every available sample; returns how many.
   int take_all(node::NodeLinks& links, std::int64_t now_ns, bool lockstep, long long step) {
     int n = 0;
@@ -64,9 +67,11 @@ class InputPort {
   }
   void received_mission() { received_ = true; }
   bool last_accepted_ = false;
+  long taken_ = 0;
 
  private:
   node::InputSpec spec_;
+  bus::StepFilter filter_;
   std::vector<long long> newest_step_;  // per instance; -1: none yet
   msg::Provenance newest_{};
   bool received_ = false;
@@ -81,13 +86,16 @@ class TypedInputPort : public InputPort {
   // `filter`: lockstep, only the samples of the steps it is due at (bus::StepFilter).
   TypedInputPort(Service& s, const node::InputSpec& spec, std::size_t instances, bool ahead,
                  bus::StepFilter filter)
-      : InputPort(spec, instances), r_(s.reader<T>(filter)), ahead_(ahead) {}
+      : InputPort(spec, instances, filter), r_(s.reader<T>(filter)), ahead_(ahead) {}
   int matched_writers() const override { return r_->matched_writers(); }
   bool wait(std::chrono::nanoseconds timeout) override { return r_->wait(timeout); }
   bool take_one(node::NodeLinks& links, std::int64_t now_ns, bool lockstep,
                 long long step) override {
     T m;
-    if (!from_backlog(m, step) && !r_->take(m)) return false;
+    if (!from_backlog(m, step)) {
+      if (!r_->take(m)) return false;
+      ++taken_;
+    }
     last_accepted_ = false;
     if constexpr (requires { m.stamp.sim_step; }) {
       const long instance = links.instance(m);

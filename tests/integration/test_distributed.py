@@ -56,6 +56,7 @@ class LockstepScenario:
     scenario = None
     domain = None
     deployments = {}  # a class's own launcher arguments for a deployment
+    state_filtered = True  # position_control's state link is fault-free
 
     @classmethod
     def setUpClass(cls):
@@ -88,6 +89,22 @@ class LockstepScenario:
         self.assertEqual(len(got), len(ref))
         mismatches = sum(1 for a, b in zip(got, ref) if a != b)
         self.assertEqual(mismatches, 0, f"{mismatches} rows differ from the in-process run")
+        # position_control took only the states of its own steps (docs/dds.md, "Step filters"):
+        # one per step it ran, and perhaps the plant's last; attitude_control took every one.
+        # Not on a link with latency (it reads step k - L).
+        pos = json.loads((out / "position_control.json").read_text())
+        topic = "StateEstimate" if "StateEstimate" in pos["inputs"] else "VehicleState"
+        state = pos["inputs"][topic]
+        if self.state_filtered:
+            self.assertEqual(state["step_filter"], 5, pos["inputs"])
+            self.assertIn(state["taken"], (pos["published"], pos["published"] + 1),
+                          pos["inputs"])
+        else:  # every state but those still in flight at the end (a few ms)
+            self.assertEqual(state["step_filter"], 1, pos["inputs"])
+            self.assertGreaterEqual(state["taken"], m["sim_steps"] - 10, pos["inputs"])
+        att = json.loads((out / "attitude_control.json").read_text())
+        self.assertEqual(att["inputs"][topic]["step_filter"], 1, att["inputs"])
+        self.assertGreaterEqual(att["inputs"][topic]["taken"], m["sim_steps"] - 10)
         return m
 
     def test_fastdds(self):
@@ -183,6 +200,7 @@ class LockstepRealVehicle(LockstepScenario, unittest.TestCase):
     cascaded law; bitwise the in-process run on each vendor and mixed (the estimator on
     Cyclone, the controllers on Fast DDS)."""
     scenario, domain = "s3_real_vehicle.yaml", DOMAIN_BASE + 13
+    state_filtered = False  # its links carry 5-7 ms of latency
     deployments = {"mixed": MIXED + ["--vendor-of", "state_estimator=cyclonedds"]}
 
     def test_mixed(self):
