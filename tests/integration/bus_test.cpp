@@ -423,11 +423,17 @@ void expect_step_filter(bus::Participant& wp, bus::Participant& rp) {
   own_key(m) = unique_id();
   const std::uint32_t key = own_key(m);
   const auto ours = [&](const T& s) { return own_key(s) == key; };
-  // Matched both ways: a sample of a passing step (2) comes through to each reader.
+  // Matched both ways: a sample of a passing step (2), written until each reader has one (a
+  // reader can match the writer before the writer matches it, and then misses what is written).
   m.stamp.sim_step = 2;
   T got{};
-  ASSERT_TRUE(deliver(w, filtered, m, ours, got)) << bus::TopicOf<T>::name;
-  ASSERT_TRUE(take_where(all, ours, got));
+  bool to_filtered = false, to_all = false;
+  for (const auto end = Clock::now() + 5s; !(to_filtered && to_all) && Clock::now() < end;) {
+    w.write(m);
+    to_filtered = to_filtered || take_where(filtered, ours, got, 10ms);
+    to_all = to_all || take_where(all, ours, got, 10ms);
+  }
+  ASSERT_TRUE(to_filtered && to_all) << bus::TopicOf<T>::name << ": " << to_filtered << to_all;
   for (std::uint64_t k = 3; k <= 27; ++k) {
     m.stamp.sim_step = k;
     w.write(m);
