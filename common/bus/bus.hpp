@@ -88,9 +88,9 @@ class RawReader {
 // A reader that needs only every `stride`-th plant step of a topic written every step (in
 // lockstep, position_control reads the 1 kHz VehicleState at 200 Hz): only samples with
 // stamp.sim_step % stride == phase reach it, so it does not wake for the others
-// (docs/dds.md, "Step filters"). Fast DDS filters on the writer side when both ends are Fast DDS
-// (those samples are not sent to it), else on the reader's receive path; Cyclone DDS filters on
-// the receive path. Only for topics with a stamp; stride 1 is no filter.
+// (docs/dds.md, "Step filters"). The reader announces it as a content filter, which a Fast DDS
+// writer may evaluate before sending; either vendor's reader filters what still arrives on its
+// receive path. Only for topics with a stamp; stride 1 is no filter.
 struct StepFilter {
   std::uint64_t stride = 1;
   std::uint64_t phase = 0;  // < stride

@@ -1,9 +1,9 @@
 #pragma once
-// Fast DDS backend: the step filter of bus.hpp as a custom content filter class. Every
-// participant registers the factory, so a Fast DDS writer evaluates the filter of each matched
-// Fast DDS reader that announced one and does not send it the samples it would drop; a reader
-// filters what still arrives (another vendor's writer, or a writer without the factory).
-// Included by core.hpp only.
+// Fast DDS backend: the step filter of bus.hpp as a custom content filter class. The reader
+// filters what arrives before it enters its history. Every participant registers the factory,
+// so that a Fast DDS writer can also evaluate the filters its readers announce (Fast DDS's
+// writer-side filtering; whether it then skips the samples here was not checked:
+// docs/dds.md, "Step filters"). Included by core.hpp only.
 #include <fastdds/dds/topic/IContentFilter.hpp>
 #include <fastdds/dds/topic/IContentFilterFactory.hpp>
 
