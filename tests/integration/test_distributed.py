@@ -432,7 +432,8 @@ class LauncherFailures(unittest.TestCase):
                     time.sleep(0.05)
                 left = [q for q in seen if alive(q)]
                 self.assertEqual(left, [], f"SIGTERM at {at} s left {left}\n{out}")
-                if at != "half" and at >= 1.5:  # by then the monitor and the five services run (and RouDi)
+                # By 1.5 s the monitor and the five services run (and RouDi).
+                if at != "half" and at >= 1.5:
                     self.assertGreaterEqual(len(seen), 6 if kind == "secure" else 7,
                                             f"at {at} s:\n{out}")
                 self.assertIn(p.returncode, (0, 2, 4, 130, -signal.SIGTERM), f"at {at} s:\n{out}")
