@@ -45,11 +45,19 @@ fi
 # interrupted run leaves no half keystore behind.
 parent=$(dirname -- "$store")
 mkdir -p -- "$parent"
-work=$(mktemp -d "$parent/.keystore.XXXXXX")
-trap 'rm -rf -- "$work"' EXIT
+# The traps come before the folder: a TERM that killed bash during `work=$(mktemp -d ...)` left
+# mktemp to make a folder nobody removed (seen: a SIGTERM 17-27 ms into a run). A plain
+# assignment runs no child, and bash runs a trap only after its foreground child (mkdir) ends.
+work="$parent/.keystore.$$.$RANDOM"
+trap '[ -z "$work" ] || rm -rf -- "$work"' EXIT
 trap 'exit 143' TERM HUP  # through the EXIT trap, which bash skips when a signal kills it
 trap 'exit 130' INT
 umask 077
+if ! mkdir -- "$work"; then
+  work=""  # not ours to remove
+  echo "keystore: cannot make a temporary folder in $parent" >&2
+  exit 1
+fi
 mkdir -p "$work/public" "$work/private" "$work/enclaves" "$work/policy"
 
 quiet() { "$@" 2>"$work/openssl.err" || { cat "$work/openssl.err" >&2; exit 1; }; }

@@ -349,6 +349,8 @@ def run_child(cmd, **kw):
         with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                               errors="replace", preexec_fn=die_with_parent, **kw) as p:
             child.append(p)
+            if got:  # came while Popen ran
+                p.send_signal(got[-1])
             out, err = p.communicate()
     finally:
         for s, h in old.items():

@@ -156,6 +156,7 @@ set(BLF_PY_TESTS
   LauncherFailures.test_full_disk_is_one_clear_error_and_keeps_what_was_written
   LauncherFailures.test_ctrl_c_stops_everything
   LauncherFailures.test_sigterm_at_any_moment_leaves_no_process
+  LauncherFailures.test_keystore_sh_interrupted_early_leaves_no_temporary_folder
   ServiceGuards.test_refuses_without_the_fast_dds_profile
   ServiceGuards.test_expect_must_be_the_scenarios_flight)
 blf_python_tests(test_distributed distributed 400 ${BLF_PY_TESTS})

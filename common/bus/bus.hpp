@@ -88,14 +88,19 @@ class RawReader {
 // A reader that needs only every `stride`-th plant step of a topic written every step (in
 // lockstep, position_control reads the 1 kHz VehicleState at 200 Hz): only samples with
 // stamp.sim_step % stride == phase reach it, so it does not wake for the others
-// (docs/dds.md, "Step filters"). The reader announces it as a content filter, which a Fast DDS
-// writer may evaluate before sending; either vendor's reader filters what still arrives on its
-// receive path. Only for topics with a stamp; stride 1 is no filter.
+// (docs/dds.md, "Step filters"). Either vendor's reader filters on its receive path, before the
+// sample enters its cache. Only for topics with a stamp; stride 1 is no filter.
 struct StepFilter {
   std::uint64_t stride = 1;
   std::uint64_t phase = 0;  // < stride
   bool active() const { return stride > 1; }
 };
+// Throws BusError naming `topic` unless stride >= 1 and phase < stride (both backends call it).
+inline void check_step_filter(const StepFilter& f, const std::string& topic) {
+  if (f.stride == 0 || f.phase >= f.stride)
+    throw BusError("step filter on " + topic + ": phase " + std::to_string(f.phase) +
+                   " must be below the stride " + std::to_string(f.stride) + " (and stride >= 1)");
+}
 
 // DDS-Security (docs/security.md): the files of one enclave of a keystore made by
 // deploy/keystore.sh, as absolute paths. Both vendors use the builtin PKI-DH authentication,

@@ -76,8 +76,9 @@ ContextSwitches read_context_switches() {
 ContextSwitches read_all_threads_context_switches() {
   ContextSwitches c;
   std::error_code ec;
-  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task", ec)) {
-    add_context_switches(task.path() / "status", c);  // a thread may end meanwhile: skipped
+  for (std::filesystem::directory_iterator it("/proc/self/task", ec), end; !ec && it != end;
+       it.increment(ec)) {
+    add_context_switches(it->path() / "status", c);  // a thread may end meanwhile: skipped
   }
   return c;
 }

@@ -458,11 +458,18 @@ TEST_P(BusPairTest, StepFilterPassesOnlyItsSteps) {
   expect_step_filter<msg::ObstacleTrack>(*wp_, *rp_);     // two
   expect_step_filter<msg::BarrierClearance>(*wp_, *rp_);  // 4 + 1 bytes
   expect_step_filter<msg::ObstacleTruth>(*wp_, *rp_);     // obstacle_id only
+  expect_step_filter<msg::StateEstimate>(*wp_, *rp_);     // filtered with the estimator on
 }
 
 TEST_P(BusPairTest, StepFilterOnATopicWithoutAStampIsRefused) {
   const auto q = lockstep(bus::TopicId::kNavigationGoal);
   EXPECT_THROW(bus::Reader<msg::NavigationGoal>(*rp_, q, bus::StepFilter{5, 0}), bus::BusError);
+}
+
+TEST_P(BusPairTest, StepFilterWithAPhaseNotBelowItsStrideIsRefused) {
+  const auto q = lockstep(bus::TopicId::kVehicleState);
+  EXPECT_THROW(bus::Reader<msg::VehicleState>(*rp_, q, bus::StepFilter{5, 5}), bus::BusError);
+  EXPECT_THROW(bus::Reader<msg::VehicleState>(*rp_, q, bus::StepFilter{0, 0}), bus::BusError);
 }
 
 std::string combo_name(const ::testing::TestParamInfo<Combo>& i) {

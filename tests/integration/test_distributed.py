@@ -99,6 +99,11 @@ class LockstepScenario:
             self.assertEqual(state["step_filter"], 5, pos["inputs"])
             self.assertIn(state["taken"], (pos["published"], pos["published"] + 1),
                           pos["inputs"])
+            # And its main thread is not woken by the others: 0.4 voluntary switches per plant
+            # step were measured with the filter; 1.4-1.5 without it, or when a Fast DDS reader
+            # woke for each dropped sample (docs/dds.md, "Step filters").
+            woken = pos["context_switches"]["voluntary"] / m["sim_steps"]
+            self.assertLess(woken, 1.0, pos["context_switches"])
         else:  # every state but those still in flight at the end (a few ms)
             self.assertEqual(state["step_filter"], 1, pos["inputs"])
             self.assertGreaterEqual(state["taken"], m["sim_steps"] - 10, pos["inputs"])
@@ -439,6 +444,24 @@ class LauncherFailures(unittest.TestCase):
                 self.assertIn(p.returncode, (0, 2, 4, 130, -signal.SIGTERM), f"at {at} s:\n{out}")
                 if store.exists():  # made whole, or not at all
                     self.assertTrue((store / "enclaves" / "mixer" / "permissions.p7s").is_file())
+
+    def test_keystore_sh_interrupted_early_leaves_no_temporary_folder(self):
+        """keystore.sh SIGTERMed 0-39 ms into a run, 1 ms apart: no temporary folder stays. The
+        old script left one in 7 of 40 runs (17-27 ms: the TERM killed bash during
+        `$(mktemp -d)`, and mktemp made the folder after), and CI's launcher test hit it."""
+        left = []
+        for ms in range(40):
+            with tempfile.TemporaryDirectory(prefix="blf_ks_sigterm_") as tmp:
+                p = subprocess.Popen([str(ROOT / "deploy" / "keystore.sh"),
+                                      str(pathlib.Path(tmp) / "ks")],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                time.sleep(ms / 1000)
+                p.send_signal(signal.SIGTERM)
+                p.wait(timeout=30)
+                time.sleep(0.05)  # a child of a killed script would still be making it
+                if list(pathlib.Path(tmp).glob(".keystore.*")):
+                    left.append(ms)
+        self.assertEqual(left, [], "SIGTERM this many ms in left a temporary folder")
 
     def test_ctrl_c_stops_everything(self):
         with tempfile.TemporaryDirectory(prefix="blf_sigint_") as tmp:

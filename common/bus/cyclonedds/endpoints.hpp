@@ -257,6 +257,7 @@ class CycReader final : public RawReader, ReaderBase {
   }
 
   static TopicFilterFn filter_fn(StepFilter filter, const std::string& name) {
+    check_step_filter(filter, name);
     if (!filter.active()) return nullptr;
     if constexpr (requires(const V& v) { v.stamp.sim_step; }) {
       return &step_filter<V>;

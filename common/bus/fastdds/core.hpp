@@ -84,7 +84,7 @@ struct Core {
                      (o.security ? " (with DDS-Security: Fast DDS logged why the enclave " +
                                        o.security->dir + " was refused)"
                                  : std::string()));
-    // Before any writer: a writer filters for the readers it discovers only with the factory.
+    // Before any writer: a writer can evaluate its readers' step filters only with the factory.
     if (participant->register_content_filter_factory(kStepFilterClass, &step_filters) !=
         ReturnCode_t::RETCODE_OK) {
       destroy();
@@ -197,6 +197,7 @@ struct Core {
   template <class Msg>
   dds::DataReader* make_reader(const std::string& name, const QosProfile& qos,
                                StepFilter filter = {}) {
+    check_step_filter(filter, name);
     if constexpr (!requires(const Msg& m) { m.stamp.sim_step; }) {
       if (filter.active()) throw BusError("Fast DDS: a step filter on " + name + " (no stamp)");
     }

@@ -1,9 +1,9 @@
 #pragma once
 // Fast DDS backend: the step filter of bus.hpp as a custom content filter class. The reader
 // filters what arrives before it enters its history. Every participant registers the factory,
-// so that a Fast DDS writer can also evaluate the filters its readers announce (Fast DDS's
-// writer-side filtering; whether it then skips the samples here was not checked:
-// docs/dds.md, "Step filters"). Included by core.hpp only.
+// which a Fast DDS writer needs to evaluate the filters its readers announce; whether a writer
+// here then skips any sending was not seen (the reader's receive thread still wakes about
+// twice per plant step: docs/dds.md, "Step filters"). Included by core.hpp only.
 #include <fastdds/dds/topic/IContentFilter.hpp>
 #include <fastdds/dds/topic/IContentFilterFactory.hpp>
 
@@ -25,8 +25,9 @@ inline constexpr const char* kStepFilterExpression = "stamp.sim_step % %0 = %1";
 
 // Where stamp.sim_step sits in a payload: after the 4-byte encapsulation, every stamped topic of
 // idl/blf_msgs.idl starts with at most 8 bytes of keys, so the 8-aligned Provenance (whose first
-// member it is) starts at byte 8 of the plain CDR body (checked for every stamped topic by
-// tests/integration/bus_step_filter_test.cpp).
+// member it is) starts at byte 8 of the plain CDR (XCDR1) body. BusPairTest.StepFilter* in
+// tests/integration/bus_test.cpp checks each key layout (one, two, 4 + 1 bytes, obstacle_id)
+// and StateEstimate; a topic laid out otherwise would lose its due samples (an input timeout).
 inline constexpr std::size_t kSimStepOffset = 4 + 8;
 
 class StepContentFilter final : public dds::IContentFilter {
