@@ -344,18 +344,17 @@ void Service::write_stats(nlohmann::json stats) const {
   stats["unexpected_writers"] = events_->unexpected_writers();
   // Wake-ups per step (issue 13): the main thread's are mostly the executor's blocking waits on
   // its inputs; all threads' add the middleware's receive and event threads.
-  const runtime::ContextSwitches cs = runtime::read_context_switches();
-  const runtime::ContextSwitches all = runtime::read_all_threads_context_switches();
   const double steps = static_cast<double>(std::max<std::uint64_t>(last_step_, 1));
-  stats["context_switches"] = {
-      {"voluntary", cs.voluntary},
-      {"involuntary", cs.involuntary},
-      {"per_plant_step", static_cast<double>(cs.voluntary + cs.involuntary) / steps},
-      {"all_threads",
-       {{"threads", all.threads},
-        {"voluntary", all.voluntary},
-        {"involuntary", all.involuntary},
-        {"per_plant_step", static_cast<double>(all.voluntary + all.involuntary) / steps}}}};
+  const auto switches = [&](const runtime::ContextSwitches& c) {
+    return nlohmann::json{
+        {"voluntary", c.voluntary},
+        {"involuntary", c.involuntary},
+        {"per_plant_step", static_cast<double>(c.voluntary + c.involuntary) / steps}};
+  };
+  const runtime::ContextSwitches all = runtime::read_all_threads_context_switches();
+  stats["context_switches"] = switches(runtime::read_context_switches());
+  stats["context_switches"]["all_threads"] = switches(all);
+  stats["context_switches"]["all_threads"]["threads"] = all.threads;
   write_file_atomically(out_dir_ / (std::string(name()) + ".json"), stats.dump(2) + "\n");
 }
 
